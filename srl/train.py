@@ -143,8 +143,12 @@ def _callbacks(cfg, run_dir: Path):
     cbs = [KNNMSEMonitor(k=int(cfg.knn_k), every_n_epochs=int(cfg.callbacks.knn_every_n_epochs),
                          plot=cfg.callbacks.plot, out_dir=str(run_dir), log_images=wandb_images),
            ModelCheckpoint(dirpath=str(run_dir / "checkpoints"), filename="best-{epoch:02d}",
-                           monitor=cfg.callbacks.checkpoint_monitor, mode="min", save_last=True, save_top_k=1,
-                           auto_insert_metric_name=False)]
+                           monitor=cfg.callbacks.checkpoint_monitor, mode="min", save_top_k=1,
+                           auto_insert_metric_name=False),
+           # last.ckpt after every epoch (what ckpt_path=last resumes).  A separate callback: save_last=True on
+           # the monitored one only refreshes last.ckpt when the best improves.
+           ModelCheckpoint(dirpath=str(run_dir / "checkpoints"), filename="last", monitor=None, save_top_k=1,
+                           enable_version_counter=False)]
     if cfg.callbacks.early_stopping_patience:
         cbs.append(EarlyStopping(monitor=cfg.callbacks.checkpoint_monitor, mode="min",
                                  patience=int(cfg.callbacks.early_stopping_patience)))

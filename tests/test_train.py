@@ -90,6 +90,21 @@ def test_resume_from_last_continues_the_epoch_count(synthetic_dir, tmp_path):
     assert epochs == {"1", "2"}  # the resumed run trained epochs 1 and 2 only
 
 
+def test_last_checkpoint_is_the_last_epoch_even_when_the_best_is_earlier(synthetic_dir, tmp_path):
+    """last.ckpt must follow the final epoch, not the best one (ckpt_path=last resumes from it).
+
+    The monitored value here is the ground-truth floor, constant over epochs, so the best checkpoint stays at
+    epoch 0 while training goes on to epoch 2."""
+    base = [f"dataset.dir={synthetic_dir}", "state_dim=2", "debug=fast", "nieqa=false", "epochs=3",
+            "callbacks.checkpoint_monitor=val/knn_mse_floor"]
+    out = tmp_path / "run"
+    run(compose_train(base, out))
+    best = sorted((out / "checkpoints").glob("best-*.ckpt"))
+    assert [p.name for p in best] == ["best-00.ckpt"]
+    ck = torch.load(out / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
+    assert ck["epoch"] == 2
+
+
 def test_cli_main_job_writes_run_folder(synthetic_dir, tmp_path):
     """The real console script, from another working directory."""
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
