@@ -186,7 +186,7 @@ def run(cfg: DictConfig) -> dict:
                                 precision=cfg.precision, **tcfg)
             trainer.fit(module, datamodule=dm, ckpt_path=str(ckpt) if ckpt else None)
             best = trainer.checkpoint_callback.best_model_path or None
-            if best:
+            if cfg.callbacks.evaluate == "best" and best:
                 module = type(module).load_from_checkpoint(best, map_location="cpu")
         from srl.evaluate import evaluate_module
 
@@ -197,6 +197,7 @@ def run(cfg: DictConfig) -> dict:
                    "pretrained": cfg.backbone.pretrained, "image_size": int(cfg.image_size),
                    "state_dim": int(cfg.state_dim), "seed": int(cfg.seed), "epochs": int(cfg.epochs),
                    "batch_size": int(cfg.batch_size), "lr": float(cfg.lr), "best_checkpoint": best,
+                   "evaluated": "none" if method in NO_TRAINING else cfg.callbacks.evaluate,
                    "sweep_name": cfg.sweep_name, "reference": None if dm.reference is None else
                    {"name": dm.reference.name, "point": dm.reference.point.tolist(),
                     "tolerance": dm.reference.tolerance.tolist()}}

@@ -200,3 +200,22 @@ def test_make_env_rejects_unknown_arguments():
         arm.make_env(variant="nope")
     with pytest.raises(TypeError):
         arm.make_env(variant="complex_3d", imagesize=32)
+
+
+def test_distractor_step_sets_the_random_walk_speed():
+    """distractor_step is the per-axis std (m) of the cubes' and lever base's per-frame walk; 0 keeps them still."""
+    moves = {}
+    for step in (0.0, 0.02, 0.08):
+        env = arm.make_env(variant="static_button_distractors", image_size=16, distractor_step=step, lever_step=0.0)
+        try:
+            _, infos, _, _ = rollout(env, seed=3, steps=30)
+        finally:
+            env.close()
+        pos = np.stack([i["extras"]["distractor_pos"][:, :2] for i in infos])  # (T, 3 objects, xy)
+        lever = np.array([i["extras"]["lever_angle"][0] for i in infos])
+        assert np.ptp(lever) == 0.0  # lever_step=0: the lever angle stays put
+        moves[step] = float(np.linalg.norm(np.diff(pos, axis=0), axis=-1).mean())
+    assert moves[0.0] == 0.0
+    assert 0.5 * 0.02 < moves[0.02] < moves[0.08]
+    with pytest.raises(ValueError, match="distractor_step"):
+        arm.make_env(variant="complex_3d", distractor_step=-0.1)

@@ -103,6 +103,15 @@ def test_last_checkpoint_is_the_last_epoch_even_when_the_best_is_earlier(synthet
     assert [p.name for p in best] == ["best-00.ckpt"]
     ck = torch.load(out / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
     assert ck["epoch"] == 2
+    # the end-of-run metrics use the final weights by default (no ground truth in the choice) ...
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["config"]["evaluated"] == "last"
+    # ... and callbacks.evaluate=best evaluates the monitored best instead: here a different model (epoch 0)
+    out_best = tmp_path / "run_best"
+    run(compose_train([*base, "callbacks.evaluate=best"], out_best))
+    mb = json.loads((out_best / "metrics.json").read_text())
+    assert mb["config"]["evaluated"] == "best"
+    assert mb["val"]["knn_mse"] != m["val"]["knn_mse"]
 
 
 def test_cli_main_job_writes_run_folder(synthetic_dir, tmp_path):
