@@ -86,7 +86,6 @@ CUBE_SIZE = 0.06
 CUBE_LO = np.array([0.33, -0.25])  # region the cubes wander in (xy)
 CUBE_HI = np.array([0.80, 0.62])
 CUBE_STEP = 0.03  # std of the per-frame random walk (m)
-LEVER_BASE_STEP = 0.03  # std of the per-frame random walk of the lever base (m)
 KEEP_OFF_BUTTON = 0.10  # distractors stay this far (xy) from the button centre
 LEVER_STEP = 0.12  # std of the per-frame lever angle random walk (rad)
 LEVER_MAX = 1.0
@@ -126,9 +125,15 @@ class ArmButtonEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"]}
     ACTIONS = ACTIONS
 
-    def __init__(self, variant: str = "static_button_distractors", image_size: int = 64):
+    def __init__(self, variant: str = "static_button_distractors", image_size: int = 64,
+                 distractor_step: float | None = None, lever_step: float | None = None):
         if variant not in VARIANTS:
             raise ValueError(f"unknown arm variant {variant!r}; known: {', '.join(VARIANTS)}")
+        self.distractor_step = float(CUBE_STEP if distractor_step is None else distractor_step)
+        self.lever_step = float(LEVER_STEP if lever_step is None else lever_step)
+        if self.distractor_step < 0 or self.lever_step < 0:
+            raise ValueError(f"distractor_step and lever_step must be >= 0, got {self.distractor_step}, "
+                             f"{self.lever_step}")
         self.variant = variant
         self.image_size = int(image_size)
         self.has_second_arm = variant != "static_button_distractors"
@@ -345,11 +350,11 @@ class ArmButtonEnv(gym.Env):
     def _walk_distractors(self) -> None:
         rng = self.np_random
         for i in range(2):
-            new = np.clip(self._cubes[i] + rng.normal(0.0, CUBE_STEP, 2), CUBE_LO, CUBE_HI)
+            new = np.clip(self._cubes[i] + rng.normal(0.0, self.distractor_step, 2), CUBE_LO, CUBE_HI)
             if np.linalg.norm(new - BUTTON_XY) >= KEEP_OFF_BUTTON:
                 self._cubes[i] = new
-        self._lever_angle = float(np.clip(self._lever_angle + rng.normal(0.0, LEVER_STEP), -LEVER_MAX, LEVER_MAX))
-        new = np.clip(self._lever_xy + rng.normal(0.0, LEVER_BASE_STEP, 2), CUBE_LO, CUBE_HI)
+        self._lever_angle = float(np.clip(self._lever_angle + rng.normal(0.0, self.lever_step), -LEVER_MAX, LEVER_MAX))
+        new = np.clip(self._lever_xy + rng.normal(0.0, self.distractor_step, 2), CUBE_LO, CUBE_HI)
         if np.linalg.norm(new - BUTTON_XY) >= KEEP_OFF_BUTTON:
             self._lever_xy = new
         self._place_distractors()
@@ -439,12 +444,13 @@ class ArmButtonEnv(gym.Env):
 
 
 def make_env(variant: str = "static_button_distractors", image_size: int = 64, steps: int | None = None,
-             **kwargs) -> ArmButtonEnv:
+             distractor_step: float | None = None, lever_step: float | None = None, **kwargs) -> ArmButtonEnv:
     """Builds an arm scene. ``steps`` is accepted for the registry's sake and unused (the recorder decides
     the sequence length); any other keyword is an error."""
     if kwargs:
         raise TypeError(f"unexpected arm scene arguments: {', '.join(kwargs)}")
-    return ArmButtonEnv(variant=variant, image_size=image_size)
+    return ArmButtonEnv(variant=variant, image_size=image_size, distractor_step=distractor_step,
+                        lever_step=lever_step)
 
 
 class BabblingPolicy:
