@@ -31,7 +31,7 @@ from sim.format import EXTRA_PREFIX, DatasetError, DatasetWriter, load_dataset
 #: generator-config keys that define a dataset (compared when the target folder exists)
 # absolute, so that the console script finds the configs from any working directory
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
-CONFIG_KEYS = ("name", "scene", "episodes", "steps", "image_size", "seed", "scene_kwargs")
+CONFIG_KEYS = ("name", "scene", "episodes", "steps", "image_size", "seed", "scene_kwargs", "scene_version")
 
 
 # -------------------------------------------------------------------------------------------- seeding
@@ -206,13 +206,15 @@ def generate_dataset(
     name = name or out_dir.name
     scene_kwargs = dict(scene_kwargs or {})
     config = {"name": name, "scene": scene, "episodes": int(episodes), "steps": int(steps),
-              "image_size": int(image_size), "seed": int(seed), "scene_kwargs": scene_kwargs}
+              "image_size": int(image_size), "seed": int(seed), "scene_kwargs": scene_kwargs,
+              "scene_version": scenes.scene_version(scene)}
     say = (lambda *a: None) if quiet else print
 
     if out_dir.exists():
         try:
             existing = load_dataset(out_dir, verify_checksums=False)
             old = {k: existing.meta["generator"].get(k) for k in CONFIG_KEYS}
+            old["scene_version"] = old["scene_version"] or 1  # datasets from before versioning: version 1
             problem = None if old == config else f"it was generated with {_diff(old, config)}"
         except DatasetError as e:
             problem = f"it is not a valid dataset ({e})"

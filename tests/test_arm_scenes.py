@@ -219,3 +219,33 @@ def test_distractor_step_sets_the_random_walk_speed():
     assert 0.5 * 0.02 < moves[0.02] < moves[0.08]
     with pytest.raises(ValueError, match="distractor_step"):
         arm.make_env(variant="complex_3d", distractor_step=-0.1)
+
+
+def _smoothness(x: np.ndarray, episode: np.ndarray) -> float:
+    """E‖x_{t+1} − x_t‖² / (2 Var x): 1 for independent draws, → 0 for a feature that barely moves."""
+    x = x.reshape(len(x), -1)
+    same = episode[1:] == episode[:-1]
+    d = (x[1:] - x[:-1])[same]
+    return float((d ** 2).sum(1).mean() / (2 * x.var(0).sum()))
+
+
+def test_distractors_move_more_randomly_than_the_hand():
+    """Dataset 2's premise: relative to their spread, the distractors change more per frame than the hand does,
+    so the temporal-coherence prior finds them costlier to encode than the hand (see the module docstring)."""
+    env = arm.make_env(variant="static_button_distractors", image_size=16)
+    hands, objs, angle, episode = [], [], [], []
+    try:
+        for ep in range(4):
+            _, infos, _, _ = rollout(env, seed=100 + ep, steps=90)
+            hands += [i["state"] for i in infos]
+            objs += [i["extras"]["distractor_pos"][:, :2] for i in infos]
+            angle += [i["extras"]["lever_angle"] for i in infos]
+            episode += [ep] * len(infos)
+    finally:
+        env.close()
+    episode = np.array(episode)
+    objs = np.stack(objs)
+    hand = _smoothness(np.stack(hands), episode)
+    for k in range(3):  # cube 1, cube 2, lever base
+        assert _smoothness(objs[:, k], episode) > 1.3 * hand
+    assert _smoothness(np.stack(angle), episode) > 1.3 * hand

@@ -147,3 +147,15 @@ def test_preview_cli(tmp_path):
 
     with Image.open(png) as im:
         assert im.size == (4 + 3 * 132, 4 + 2 * (128 + 14 + 4))
+
+
+def test_a_dataset_from_an_older_scene_version_needs_overwrite(tmp_path, monkeypatch):
+    """Bumping a scene's SCENE_VERSION makes its existing datasets differ from the config."""
+    import sim.scenes.mobile_robot as mobile
+
+    out = tmp_path / "ds"
+    _mobile(out)
+    monkeypatch.setattr(mobile, "SCENE_VERSION", 7, raising=False)
+    with pytest.raises(DatasetError, match=r"scene_version=1 \(now 7\).*pass overwrite=true"):
+        _mobile(out)
+    assert _mobile(out, overwrite=True).meta["generator"]["scene_version"] == 7

@@ -132,3 +132,20 @@ def test_cli_missing_dataset_message(tmp_path):
                          timeout=300)
     assert res.returncode != 0
     assert "srl-generate dataset=complex_3d image_size=64" in res.stderr + res.stdout
+
+
+def test_a_dataset_from_an_older_scene_version_is_refused(tiny_button_dir, tmp_path):
+    """A scene change bumps SCENE_VERSION; data generated before it must not be trained on silently."""
+    import shutil
+
+    from srl.config import ConfigError
+
+    old = tmp_path / "tiny_button-64px"
+    shutil.copytree(tiny_button_dir, old)
+    meta = json.loads((old / "dataset.json").read_text())
+    meta["generator"].pop("scene_version", None)  # as written before scene versions existed (= version 1)
+    (old / "dataset.json").write_text(json.dumps(meta))
+    cfg = compose_train(["dataset=tiny_button", f"data_root={tmp_path}", "debug=fast", "nieqa=false"],
+                        tmp_path / "run")
+    with pytest.raises(ConfigError, match=r"^dataset\.dir: .*version 1 .*current one is version 2.*overwrite=true"):
+        run(cfg)

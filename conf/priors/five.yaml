@@ -4,7 +4,10 @@ weights:
   temporal: 1.0
   proportionality: 1.0
   repeatability: 1.0
-  causality: 1.0
+  causality: 3.0     # the paper gives no weights.  Causality is the only prior that asks for the hand's depth
+                     # along the camera ray (a projection to the image plane satisfies the other three), and at
+                     # weight 1 the CNN found that axis in 1-2 of 3 seeds on dataset 2; at 3 in all of them.
+                     # See docs/results/README.md.  priors.weights.causality=1 gives equal weights.
   reference_point: 1.0
 reference:
   mode: adhoc          # adhoc: the dataset's reference point named by dataset.reference; random: a random training state

@@ -6,4 +6,5 @@ name: jonschkowski
 weights:
   proportionality: 5.0
   repeatability: 5.0
+  causality: 1.0
   reference_point: 0.0

@@ -30,6 +30,12 @@ def make_env(name: str, **kwargs):
     return mod.make_env(**{**SCENES[name][1], **kwargs})
 
 
+def scene_version(name: str) -> int:
+    """The scene module's ``SCENE_VERSION``: bumped whenever a change alters what the scene records, so that
+    datasets generated before the change are detected (``sim.generate`` and ``srl-train`` refuse them)."""
+    return int(getattr(_module(name), "SCENE_VERSION", 1))
+
+
 def make_policy(name: str, env, rng):
     """Build the exploration policy of scene ``name`` for ``env`` driven by ``numpy.random.Generator`` rng."""
     return _module(name).make_policy(env, rng)

@@ -13,6 +13,14 @@ Variants (``make_env(variant=...)``):
   {-0.05, 0, 0.05}^3 m (:data:`ACTIONS`); the cubes random-walk on the table and the lever angle
   random-walks during each sequence, as does the lever base (no distractor is static within a sequence:
   a static-per-sequence distractor is dataset 3's difficulty, the second arm).
+
+  The paper's distractors "move randomly", which is what lets the priors ignore them.  We make that
+  precise: the frame-to-frame motion of every distractor, relative to its spread, is larger than the
+  hand's, i.e. E‖Δx‖² / (2 Var x) is 0.08-0.13 for the cubes, lever base and lever angle against 0.053
+  for the hand (:data:`CUBE_STEP`, :data:`LEVER_STEP`; ``tests/test_arm_scenes.py`` checks it).  With
+  slower distractors a distractor is a *cheaper* feature than the hand for the temporal-coherence prior
+  (at 0.03 m per frame the ratio was 0.008, six times smoother than the hand), and the four priors
+  encoded a cube or the lever instead of the hand's depth (see ``docs/results/README.md``).
 - ``complex_3d`` (dataset 3): as 2 plus a second KUKA (the "right", non-operative arm) beside the first,
   static within a sequence and posed anew each sequence; continuous actions uniform in
   [-0.068, 0.068]^3 m.
@@ -53,6 +61,8 @@ import pybullet as p
 import pybullet_data
 
 VARIANTS = ("static_button_distractors", "complex_3d", "colorful75")
+# 2: distractors move faster (CUBE_STEP 0.03 -> 0.12 m, LEVER_STEP 0.12 -> 0.4 rad); see the docstring
+SCENE_VERSION = 2
 
 STEP = 0.05  # discrete action amplitude per axis (m), the paper's
 CONT_MAX = 0.068  # continuous action bound per axis (m), the paper's
@@ -85,9 +95,9 @@ START = np.array([BUTTON_XY[0], BUTTON_XY[1], Z_PRESS + 0.25], dtype=np.float64)
 CUBE_SIZE = 0.06
 CUBE_LO = np.array([0.33, -0.25])  # region the cubes wander in (xy)
 CUBE_HI = np.array([0.80, 0.62])
-CUBE_STEP = 0.03  # std of the per-frame random walk (m)
+CUBE_STEP = 0.12  # std (m, per axis) of the per-frame random walk of the cubes and the lever base (clipped)
 KEEP_OFF_BUTTON = 0.10  # distractors stay this far (xy) from the button centre
-LEVER_STEP = 0.12  # std of the per-frame lever angle random walk (rad)
+LEVER_STEP = 0.4  # std of the per-frame lever angle random walk (rad, clipped to +-LEVER_MAX)
 LEVER_MAX = 1.0
 
 CAM_EYE = (1.60, 0.08, 1.80)
