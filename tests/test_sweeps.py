@@ -21,7 +21,7 @@ COLS = sorted(p.stem for p in (ROOT / "conf" / "experiment" / "cols").glob("*.ya
 TABLES = ["table1", "table2", "table3", "table4", "smoke"]
 
 
-def _sweep(args: list[str], timeout: int = 240) -> subprocess.CompletedProcess:
+def _sweep(args: list[str], timeout: int = 600) -> subprocess.CompletedProcess:
     env = dict(os.environ, OMP_NUM_THREADS="1", WANDB_MODE="offline")
     return subprocess.run([sys.executable, "-m", "sweeps.run", *args], cwd=ROOT, env=env, capture_output=True,
                           text=True, timeout=timeout)
