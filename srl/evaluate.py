@@ -83,17 +83,18 @@ def _load_run(target: Path):
 
     from srl.module import MODULES
 
-    if target.is_file():
-        ckpt, run_dir = target, target.parent.parent
-    else:
-        run_dir = target
-        ckdir = run_dir / "checkpoints"
-        cands = sorted(ckdir.glob("best-*.ckpt")) or sorted(ckdir.glob("*.ckpt"))
-        ckpt = cands[-1] if cands else None
+    run_dir = target.parent.parent if target.is_file() else target
     cfg_file = run_dir / ".hydra" / "config.yaml"
     if not cfg_file.exists():
         raise FileNotFoundError(f"{cfg_file}: missing; srl-evaluate needs a run folder written by srl-train")
     cfg = OmegaConf.load(cfg_file)
+    if target.is_file():
+        ckpt = target
+    else:  # the checkpoint srl-train reported on: the final epoch unless the run used callbacks.evaluate=best
+        ckdir = run_dir / "checkpoints"
+        first = "best-*.ckpt" if cfg.callbacks.get("evaluate", "last") == "best" else "last.ckpt"
+        cands = sorted(ckdir.glob(first)) or sorted(ckdir.glob("*.ckpt"))
+        ckpt = cands[-1] if cands else None
     module = None
     if cfg.method.name != "ground_truth":
         if ckpt is None:

@@ -26,8 +26,11 @@ def trained_run(synthetic_dir, tmp_path_factory):
 
 def test_evaluate_run_folder_writes_metrics_and_figures(trained_run, capsys):
     assert not (trained_run / "plots" / "neighbours.png").exists()
+    trained = json.loads((trained_run / "metrics.json").read_text())
     assert evaluate_main([str(trained_run)]) == 0
     m = json.loads((trained_run / "metrics.json").read_text())
+    # a run folder is evaluated on the weights srl-train reported on (the final epoch, last.ckpt)
+    assert m["val"]["knn_mse"] == pytest.approx(trained["val"]["knn_mse"], rel=1e-5)
     for split in ("val", "all"):
         for key in ("knn_mse", "knn_mse_floor", "nieqa_local", "nieqa_global", "gt_corr_mean", "seq_cluster_ratio"):
             assert key in m[split]
