@@ -6,10 +6,9 @@ weights:
   repeatability: 1.0
   causality: 3.0     # the paper gives no weights.  Causality is the only prior that asks for the hand's depth
                      # along the camera ray (a projection to the image plane satisfies the other three), and at
-                     # weight 1 the CNN found that axis in some seeds of dataset 2 only; at 3 in every seed we ran.
+                     # weight 1 the CNN found that axis in 1-2 of 3 seeds on dataset 2; at 3 in all of them.
                      # See docs/results/README.md.  priors.weights.causality=1 gives equal weights.
-  reference_point: 3.0  # as much as causality: at 1 (with causality 3) the reference point no longer pulled the
-                        # sequences of complex_3d together (five priors 12.6 vs 9.93 at 3); docs/results/README.md
+  reference_point: 1.0
 reference:
   mode: adhoc          # adhoc: the dataset's reference point named by dataset.reference; random: a random training state
   tolerance: null      # per-axis tolerance override (list); null: the dataset's own
