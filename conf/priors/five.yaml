@@ -6,7 +6,7 @@ weights:
   repeatability: 1.0
   causality: 3.0     # the paper gives no weights.  Causality is the only prior that asks for the hand's depth
                      # along the camera ray (a projection to the image plane satisfies the other three), and at
-                     # weight 1 the CNN found that axis in 1-2 of 3 seeds on dataset 2; at 3 in all of them.
+                     # weight 1 the CNN found that axis in some seeds of dataset 2 only; at 3 in every seed we ran.
                      # See docs/results/README.md.  priors.weights.causality=1 gives equal weights.
   reference_point: 1.0   # 3 helps complex_3d (five priors 9.93 vs 12.6) but broke 1 of 3 seeds of mobile_robot
                           # (17.96); see docs/results/README.md.  priors.weights.reference_point=3 to try it.
