@@ -145,7 +145,11 @@ def test_a_dataset_from_an_older_scene_version_is_refused(tiny_button_dir, tmp_p
     meta = json.loads((old / "dataset.json").read_text())
     meta["generator"].pop("scene_version", None)  # as written before scene versions existed (= version 1)
     (old / "dataset.json").write_text(json.dumps(meta))
-    cfg = compose_train(["dataset=tiny_button", f"data_root={tmp_path}", "debug=fast", "nieqa=false"],
-                        tmp_path / "run")
+    base = ["dataset=tiny_button", f"data_root={tmp_path}", "debug=fast", "nieqa=false"]
+    cfg = compose_train([*base, "dataset.auto_generate=false"], tmp_path / "run")
     with pytest.raises(ConfigError, match=r"^dataset\.dir: .*version 1 .*current one is version 2.*overwrite=true"):
         run(cfg)
+    # a preset that srl-train generates itself (the main job's) is regenerated instead, then trained on
+    run(compose_train(base, tmp_path / "run2"))
+    assert json.loads((old / "dataset.json").read_text())["generator"]["scene_version"] == 2
+    assert json.loads((tmp_path / "run2" / "metrics.json").read_text())["status"] == "ok"
