@@ -17,9 +17,9 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -q -e ".[dev]"
 	touch $(STAMP)
 
-# Main job on a small default: generate the small dataset (+ preview.png), then train for a few minutes.
+# Main job on a small default: srl-train generates the small dataset (+ preview.png) when it is missing or was
+# made by an older scene version (dataset.auto_generate=true), then trains for a few minutes.
 run: $(STAMP)
-	$(BIN)/srl-generate dataset=small_button
 	$(BIN)/srl-train dataset=small_button
 
 # Default test suite (fast: no `slow` marker).
