@@ -214,7 +214,7 @@ def generate_dataset(
         try:
             existing = load_dataset(out_dir, verify_checksums=False)
             old = {k: existing.meta["generator"].get(k) for k in CONFIG_KEYS}
-            old["scene_version"] = old["scene_version"] or 1  # datasets from before versioning: version 1
+            old["scene_version"] = scenes.recorded_scene_version(existing.meta)
             problem = None if old == config else f"it was generated with {_diff(old, config)}"
         except DatasetError as e:
             problem = f"it is not a valid dataset ({e})"
