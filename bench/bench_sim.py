@@ -36,7 +36,7 @@ from statistics import median
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from sim import scenes  # noqa: E402
-from sim.generate import generate_dataset  # noqa: E402
+from sim.record import generate_dataset  # noqa: E402
 
 
 def _bare_loop(scene: str, size: int, frames: int, barrier=None, cpu: bool = False) -> float:

@@ -1,15 +1,5 @@
-"""Evaluation of a representation: metrics on the validation episodes and on all frames, figures.
-
-``srl-evaluate <run folder | checkpoint>`` re-evaluates a finished run; ``srl-train`` calls
-:func:`evaluate_module` at its end.  Writes into the run folder:
-
-- ``metrics.json``: ``{"val": {...}, "all": {...}}`` with knn_mse, knn_mse_floor, knn_mse_ratio,
-  nieqa_local/global, gt_corr_mean, seq_cluster_{learned,gt,ratio} and (val) linear_probe_r2;
-- ``states.npz``: the learned state of every frame (``states``) with ``episode``, ``state`` (ground truth)
-  and ``reward``;
-- ``plots/state_space_val.png``, ``plots/state_space_all.png`` (paper Fig. 3-5),
-  ``plots/neighbours.png`` (paper Fig. 6: validation queries and their nearest neighbours in learned space).
-"""
+"""``srl-evaluate <run folder | checkpoint>``: recompute every metric and figure of a finished run
+(:mod:`srl.evaluation`) and update its ``metrics.json``."""
 
 from __future__ import annotations
 
@@ -18,91 +8,8 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-import torch
-
-from srl.metrics import all_metrics, knn_indices
-from srl.plots import neighbour_grid_figure, state_space_figure
-
-
-@torch.no_grad()
-def encode_frames(module, dm, which: str = "all") -> np.ndarray:
-    module.eval()
-    out = [module.encode(b["frames"]).float().cpu() for b in dm.frames_dataloader(which)]
-    return torch.cat(out).numpy()
-
-
-def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bool = True,
-                    figures: bool = True, title: str = "", loggers=()) -> dict:
-    """Metrics + figures for ``states`` (one row per frame of ``dm``'s dataset, in order)."""
-    out_dir = Path(out_dir)
-    a = dm.arrays
-    gt, ep, reward = a["state"], a["episode"], a["reward"]
-    tr, va = dm.train_frames, dm.val_frames
-    metrics = {
-        "val": all_metrics(states[va], gt[va], ep[va], k=k, nieqa=nieqa, probe_split=(states[tr], gt[tr])),
-        "all": all_metrics(states, gt, ep, k=k, nieqa=nieqa),
-        "k": k, "num_frames": {"all": int(len(gt)), "val": int(len(va)), "train": int(len(tr))},
-    }
-    np.savez_compressed(out_dir / "states.npz", states=states.astype(np.float32), episode=ep, state=gt,
-                        reward=reward, val_mask=np.isin(np.arange(len(gt)), va))
-    if figures:
-        plots = out_dir / "plots"
-        figs = {
-            "state_space_val": state_space_figure(states[va], reward[va], ep[va], plots / "state_space_val.png",
-                                                  title=f"{title} validation"),
-            "state_space_all": state_space_figure(states, reward, ep, plots / "state_space_all.png",
-                                                  title=f"{title} all frames"),
-        }
-        nn_val = knn_indices(states[va], k=min(6, len(va) - 1))
-        rng = np.random.default_rng(0)
-        q = rng.choice(len(va), size=min(6, len(va)), replace=False)
-        figs["neighbours"] = neighbour_grid_figure(dm.data.frames, va[q], va[nn_val[q]], plots / "neighbours.png",
-                                                   title=f"{title} nearest neighbours in learned space")
-        for logger in loggers:
-            if hasattr(logger, "log_image"):
-                for key, path in figs.items():
-                    logger.log_image(key=f"eval/{key}", images=[str(path)])
-    for logger in loggers:
-        flat = {f"eval/{split}/{k_}": v for split in ("val", "all") for k_, v in metrics[split].items()
-                if isinstance(v, (int, float)) and np.isfinite(v)}
-        logger.log_metrics(flat)
-    return metrics
-
-
-def evaluate_module(module, dm, out_dir: Path, k: int = 5, nieqa: bool = True, figures: bool = True,
-                    loggers=()) -> dict:
-    """``module=None`` evaluates the ground truth itself (the floor row)."""
-    states = dm.arrays["state"].astype(np.float32) if module is None else encode_frames(module, dm)
-    title = "ground truth" if module is None else type(module).__name__
-    return evaluate_states(states, dm, out_dir, k=k, nieqa=nieqa, figures=figures, title=title, loggers=loggers)
-
-
-def _load_run(target: Path):
-    from omegaconf import OmegaConf
-
-    from srl.module import MODULES
-
-    run_dir = target.parent.parent if target.is_file() else target
-    cfg_file = run_dir / ".hydra" / "config.yaml"
-    if not cfg_file.exists():
-        raise FileNotFoundError(f"{cfg_file}: missing; srl-evaluate needs a run folder written by srl-train")
-    cfg = OmegaConf.load(cfg_file)
-    if target.is_file():
-        ckpt = target
-    else:  # the checkpoint srl-train reported on: the final epoch unless the run used callbacks.evaluate=best
-        ckdir = run_dir / "checkpoints"
-        first = "best-*.ckpt" if cfg.callbacks.get("evaluate", "last") == "best" else "last.ckpt"
-        cands = sorted(ckdir.glob(first)) or sorted(ckdir.glob("*.ckpt"))
-        ckpt = cands[-1] if cands else None
-    module = None
-    if cfg.method.name != "ground_truth":
-        if ckpt is None:
-            if cfg.method.name != "untrained":
-                raise FileNotFoundError(f"{run_dir}/checkpoints: no checkpoint to evaluate")
-        else:
-            module = MODULES[cfg.method.name].load_from_checkpoint(ckpt, map_location="cpu")
-    return cfg, run_dir, module
+from srl.build import build_datamodule
+from srl.evaluation import evaluate_module, load_run
 
 
 def main(argv=None) -> int:
@@ -116,9 +23,7 @@ def main(argv=None) -> int:
     target = Path(args.target)
     if not target.exists():
         p.error(f"{target}: no such run folder or checkpoint")
-    from srl.train import build_datamodule
-
-    cfg, run_dir, module = _load_run(target)
+    cfg, run_dir, module = load_run(target)
     if module is None and cfg.method.name == "untrained":
         print("srl-evaluate: untrained runs keep no checkpoint; rerun srl-train method=untrained", file=sys.stderr)
         return 2

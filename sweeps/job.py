@@ -1,4 +1,4 @@
-"""One sweep job: srl-train's own config (``conf/train.yaml``) and ``srl.train.run``, with two additions.
+"""One sweep job: srl-train's own config (``conf/train.yaml``) and ``srl.training.run``, with two additions.
 
 1. A failure is *recorded*, not raised. Hydra 1.3's sweeper runs every job of a batch, then re-raises the
    first failed job's exception: the multirun exits 1, only that first error is printed, and a job that failed
@@ -26,7 +26,8 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, open_dict
 
-from srl.train import CONF_DIR, run
+from srl.build import CONF_DIR
+from srl.training import run
 
 
 def _claim_gpu(lock_dir: Path, n: int):

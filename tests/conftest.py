@@ -32,7 +32,7 @@ def data_root(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def tiny_button_dir(data_root) -> Path:
-    from sim.generate import generate_dataset
+    from sim.record import generate_dataset
 
     return generate_dataset(scene="static_button_distractors", out_dir=data_root / "tiny_button-64px", episodes=4,
                             steps=16, image_size=64, seed=0, workers=1, name="tiny_button", quiet=True)

@@ -8,7 +8,7 @@ import pytest
 from hydra_utils import compose_train
 
 from srl.evaluate import main as evaluate_main
-from srl.train import run
+from srl.training import run
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from sim.format import DatasetError, load_dataset
-from sim.generate import episode_seeds, generate_dataset
+from sim.record import episode_seeds, generate_dataset
 
 ROOT = Path(__file__).resolve().parent.parent
 PRESETS = {  # preset -> (scene, episodes, steps)

@@ -92,7 +92,7 @@ def test_policy_persistence(env):
 
 def test_default_dataset_has_all_rewards(tmp_path):
     from sim.format import load_dataset
-    from sim.generate import generate_dataset
+    from sim.record import generate_dataset
 
     out = generate_dataset("mobile_robot", tmp_path / "mobile_robot-64px", episodes=11, steps=99, image_size=64,
                            seed=0, workers=1, quiet=True)

@@ -13,7 +13,7 @@ import pytest
 import torch
 from hydra_utils import compose_train
 
-from srl.train import run
+from srl.training import run
 
 FAST = ["debug=fast", "callbacks.plot=end"]
 

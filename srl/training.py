@@ -1,0 +1,109 @@
+"""One training job (``run(cfg)``): build data + system, train with Lightning, evaluate, write ``metrics.json``.
+
+Run folder (``run_dir``, Hydra's output dir): ``checkpoints/{best-*,last}.ckpt``, ``csv/metrics.csv``,
+``plots/*.png``, ``metrics.json``, ``wandb/`` (with ``logger=wandb``) and Hydra's ``.hydra/`` config.
+Used by ``srl-train`` (``srl.train``) and the sweep job (``sweeps.job``).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import lightning as L
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from srl.build import (
+    NO_TRAINING,
+    build_callbacks,
+    build_datamodule,
+    build_loggers,
+    build_module,
+    dataset_dir,
+    ensure_dataset,
+    find_last_checkpoint,
+)
+from srl.config import check_config
+from srl.evaluation import evaluate_module
+
+
+def run(cfg: DictConfig) -> dict:
+    """One training job; returns the metrics written to ``metrics.json``."""
+    t0 = time.time()
+    run_dir = Path(cfg.run_dir)
+    loggers = []
+    try:
+        check_config(cfg, dataset_dir(cfg))
+        if cfg.threads:
+            torch.set_num_threads(int(cfg.threads))
+        L.seed_everything(int(cfg.seed), workers=True, verbose=False)
+        path = ensure_dataset(cfg)
+        resumed = cfg.ckpt_path is not None
+        ckpt = None
+        if resumed:
+            run_dir, ckpt = find_last_checkpoint(cfg, run_dir)
+            print(f"[srl-train] resuming {ckpt}")
+        run_dir.mkdir(parents=True, exist_ok=True)
+
+        dm = build_datamodule(cfg, path)
+        dm.setup("fit")
+        method = cfg.method.name
+        loggers = build_loggers(cfg, run_dir, resumed)
+        best = None
+        module = build_module(cfg, dm) if method != "ground_truth" else None
+        if method not in NO_TRAINING:
+            tcfg = OmegaConf.to_container(cfg.trainer, resolve=True)
+            tcfg = {k: v for k, v in tcfg.items() if v is not None}
+            trainer = L.Trainer(default_root_dir=str(run_dir), logger=loggers, callbacks=build_callbacks(cfg, run_dir),
+                                precision=cfg.precision, **tcfg)
+            trainer.fit(module, datamodule=dm, ckpt_path=str(ckpt) if ckpt else None)
+            best = trainer.checkpoint_callback.best_model_path or None
+            if cfg.callbacks.evaluate == "best" and best:
+                module = type(module).load_from_checkpoint(best, map_location="cpu")
+        summary = {"dataset": cfg.dataset.name, "dataset_dir": str(path), "method": method,
+                   "priors": cfg.priors.name if method == "priors" else None,
+                   "priors_weights": OmegaConf.to_container(cfg.priors.weights) if method == "priors" else None,
+                   "backbone": cfg.backbone.name, "freeze": int(cfg.backbone.freeze),
+                   "pretrained": cfg.backbone.pretrained, "image_size": int(cfg.image_size),
+                   "state_dim": int(cfg.state_dim), "seed": int(cfg.seed), "epochs": int(cfg.epochs),
+                   "batch_size": int(cfg.batch_size), "lr": float(cfg.lr), "best_checkpoint": best,
+                   "evaluated": "none" if method in NO_TRAINING else cfg.callbacks.evaluate,
+                   "sweep_name": cfg.sweep_name, "reference": None if dm.reference is None else
+                   {"name": dm.reference.name, "point": dm.reference.point.tolist(),
+                    "tolerance": dm.reference.tolerance.tolist()}}
+        metrics = evaluate_module(module, dm, run_dir, k=int(cfg.knn_k), nieqa=bool(cfg.nieqa),
+                                  figures=bool(cfg.evaluate_at_end), loggers=loggers)
+        metrics.update({"config": summary, "wall_time_s": round(time.time() - t0, 2), "status": "ok"})
+        (run_dir / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2))
+        print(f"[srl-train] {method}: val KNN-MSE {metrics['val']['knn_mse']:.4g} "
+              f"(ground-truth floor {metrics['val']['knn_mse_floor']:.4g}, "
+              f"ratio {metrics['val']['knn_mse_ratio']:.2f}); run folder {run_dir}")
+        return metrics
+    except BaseException as exc:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "metrics.json").write_text(json.dumps(
+            {"status": "failed", "error": f"{type(exc).__name__}: {exc}", "wall_time_s": round(time.time() - t0, 2)},
+            indent=2))
+        raise
+    finally:
+        if any(type(lg).__name__ == "WandbLogger" for lg in loggers):
+            import wandb
+
+            wandb.finish()
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    return x
+
+
