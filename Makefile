@@ -3,19 +3,33 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
+LOCK   := requirements.lock
 T      ?= 2
 PROFILE ?= cpu
 SEEDS  ?= 0,1,2
 
-.PHONY: install run test test-slow lint bench-sim bench bench-metrics bench-models table smoke clean
+.PHONY: install lock run test test-slow lint bench-sim bench bench-metrics bench-models table smoke clean
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+# The exact versions of requirements.lock (those the test suite passed with), then this project without
+# resolving again. `pip install -e ".[dev]"` still works with pyproject.toml's open ranges (own torch).
+$(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e ".[dev]"
+	$(BIN)/python -m pip install -q -r $(LOCK)
+	$(BIN)/python -m pip install -q --no-deps -e .
 	touch $(STAMP)
+
+# Refresh requirements.lock from pyproject.toml, pinning what this venv has (run after the suite passed in it,
+# e.g. after `pip install -U <pkg>` + `make test`): uv resolves pyproject.toml's ranges + [dev] with the
+# venv's `pip freeze` as constraints. A dependency added to pyproject.toml and not yet installed gets its newest
+# compatible release.
+lock:
+	test -x $(BIN)/uv || { echo "make lock: needs $(BIN)/uv: run make install first"; exit 2; }
+	$(BIN)/python -m pip freeze --exclude-editable > $(VENV)/lock-constraints.txt
+	$(BIN)/uv pip compile pyproject.toml --extra dev -c $(VENV)/lock-constraints.txt \
+		--python $(BIN)/python --annotation-style line --custom-compile-command "make lock" -o $(LOCK)
 
 # Main job on a small default: srl-train generates the small dataset (+ preview.png) when it is missing or was
 # made by an older scene version (dataset.auto_generate=true), then trains for a few minutes.
