@@ -12,7 +12,6 @@ import datetime as _dt
 import hashlib
 import json
 import os
-import secrets
 import shutil
 import zipfile
 from collections.abc import Callable
@@ -21,6 +20,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from sim.leftovers import scratch_path
 
 SCHEMA_VERSION = 1
 FRAMES_FILE = "frames.npy"
@@ -113,7 +114,7 @@ class DatasetWriter:
         self.image_size = int(image_size)
         self.overwrite = overwrite
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.tmp = self.path.parent / f".{self.path.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}"
+        self.tmp = scratch_path(self.path, "tmp")  # .<name>.tmp-<pid>-<host>-<random>: sim/leftovers.py
         self.tmp.mkdir()
         shape = (self.num_frames, self.image_size, self.image_size, 3)
         self._frames = np.lib.format.open_memmap(self.tmp / FRAMES_FILE, mode="w+", dtype=np.uint8, shape=shape)
@@ -228,7 +229,7 @@ class DatasetWriter:
         if self.path.exists():
             if not self.overwrite:
                 raise DatasetError(f"{self.path}: already exists (pass overwrite=True to replace it)")
-            old = self.path.parent / f".{self.path.name}.old-{os.getpid()}-{secrets.token_hex(4)}"
+            old = scratch_path(self.path, "old")
             os.replace(self.path, old)
         os.replace(self.tmp, self.path)
         if old is not None:
@@ -349,6 +350,21 @@ def _npy_header(path: Path) -> tuple[tuple[int, ...], bool, np.dtype, int]:
         return shape, fortran, dtype, f.tell()
 
 
+def read_meta(path: str | os.PathLike) -> dict:
+    """The JSON object of ``<path>/dataset.json`` (not validated further); a :class:`DatasetError` naming the
+    file when it is missing, unreadable or not a JSON object."""
+    meta_path = Path(path) / META_FILE
+    try:
+        meta = json.loads(meta_path.read_text())
+    except FileNotFoundError as e:
+        raise DatasetError(f"{meta_path}: missing") from e
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise DatasetError(f"{meta_path}: not valid JSON ({e})") from e
+    if not isinstance(meta, dict):
+        raise DatasetError(f"{meta_path}: expected a JSON object, got {type(meta).__name__}")
+    return meta
+
+
 def load_dataset(path: str | os.PathLike, mmap: bool = True, verify_checksums: bool | None = None) -> Dataset:
     """Read and validate a dataset folder.
 
@@ -367,12 +383,7 @@ def load_dataset(path: str | os.PathLike, mmap: bool = True, verify_checksums: b
             raise DatasetError(f"{f}: missing")
 
     # dataset.json
-    try:
-        meta = json.loads(meta_path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise DatasetError(f"{meta_path}: not valid JSON ({e})") from e
-    if not isinstance(meta, dict):
-        raise DatasetError(f"{meta_path}: expected a JSON object, got {type(meta).__name__}")
+    meta = read_meta(root)
     version = meta.get("schema_version")
     if version != SCHEMA_VERSION:
         raise DatasetError(f"{meta_path}: schema_version is {version!r}, this reader understands {SCHEMA_VERSION}")

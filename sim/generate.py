@@ -6,12 +6,13 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import hydra
 
 from sim.format import DatasetError
-from sim.record import generate_from_config
+from sim.record import GenerateError, generate_from_config
 
 # absolute, so that the console script finds the configs from any working directory
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
@@ -23,8 +24,10 @@ def main(cfg) -> None:
     """``srl-generate``: see ``conf/generate.yaml`` for the options."""
     try:
         generate_from_config(cfg)
-    except (ValueError, DatasetError) as e:
-        raise SystemExit(f"srl-generate: error: {e}") from None
+    except (GenerateError, DatasetError) as e:  # the user's: one line, exit 2; anything else keeps its traceback
+        message = " ".join(line.strip() for line in str(e).splitlines() if line.strip())
+        print(f"srl-generate: error: {message}", file=sys.stderr, flush=True)
+        sys.exit(2)
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ import numpy as np
 
 from sim import scenes
 from sim.format import EXTRA_PREFIX, DatasetError, DatasetWriter, load_dataset
+from sim.leftovers import remove_stale
 
 #: generator-config keys that define a dataset (compared when the target folder exists)
 CONFIG_KEYS = ("name", "scene", "episodes", "steps", "image_size", "seed", "scene_kwargs", "scene_version")
@@ -165,13 +166,17 @@ class _Recorder:
 
 
 # -------------------------------------------------------------------------------------------- API
+class GenerateError(ValueError):
+    """A bad generation argument (the message starts with its name): the user's to fix."""
+
+
 def _check_args(scene, episodes, steps, image_size, workers):
     if scene not in scenes.SCENES:
-        raise ValueError(f"unknown scene {scene!r}; known scenes: {', '.join(scenes.SCENES)}")
+        raise GenerateError(f"unknown scene {scene!r}; known scenes: {', '.join(scenes.SCENES)}")
     for name, value, low in (("episodes", episodes, 1), ("steps", steps, 2), ("image_size", image_size, 16),
                              ("workers", workers, 1)):
         if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < low:
-            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+            raise GenerateError(f"{name} must be an integer >= {low}, got {value!r}")
 
 
 def generate_dataset(
@@ -203,6 +208,7 @@ def generate_dataset(
               "image_size": int(image_size), "seed": int(seed), "scene_kwargs": scene_kwargs,
               "scene_version": scenes.scene_version(scene)}
     say = (lambda *a: None) if quiet else print
+    remove_stale(out_dir, say=say)  # scratch folders of a killed earlier run (sim/leftovers.py)
 
     if out_dir.exists():
         try:

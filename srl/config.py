@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from srl.errors import UserError
 from srl.module import PRIOR_NAMES
 
 METHODS = ("priors", "supervised", "autoencoder", "ground_truth", "untrained")
@@ -11,7 +12,7 @@ BACKBONE_DEPTH = {"resnet18": 8, "cnn": 5}
 ACTION_MATCH = ("exact", "round", "tolerance")
 
 
-class ConfigError(ValueError):
+class ConfigError(UserError, ValueError):
     """A bad value in the training config; the message starts with the key."""
 
 

@@ -9,24 +9,36 @@ import sys
 from pathlib import Path
 
 from srl.build import build_datamodule
+from srl.errors import exit_user_error, user_error_message
 from srl.evaluation import evaluate_module, load_run
+
+PROG = "srl-evaluate"
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="srl-evaluate", description="Evaluate a trained representation: all "
+    p = argparse.ArgumentParser(prog=PROG, description="Evaluate a trained representation: all "
                                 "metrics on all frames and on the validation episodes, figures, metrics.json.")
     p.add_argument("target", help="run folder (outputs/train/...) or a .ckpt inside one")
     p.add_argument("--k", type=int, default=None, help="k of the KNN-MSE (default: the run's knn_k)")
     p.add_argument("--no-nieqa", action="store_true", help="skip NIEQA")
     p.add_argument("--out", default=None, help="output folder (default: the run folder)")
     args = p.parse_args(argv)
+    try:
+        return evaluate(args)
+    except Exception as exc:  # a user error (srl.errors): one line, exit 2; a bug keeps its traceback
+        message = user_error_message(exc)
+        if message is None:
+            raise
+        exit_user_error(PROG, message)
+
+
+def evaluate(args) -> int:
     target = Path(args.target)
     if not target.exists():
-        p.error(f"{target}: no such run folder or checkpoint")
+        exit_user_error(PROG, f"{target}: no such run folder or checkpoint")
     cfg, run_dir, module = load_run(target)
     if module is None and cfg.method.name == "untrained":
-        print("srl-evaluate: untrained runs keep no checkpoint; rerun srl-train method=untrained", file=sys.stderr)
-        return 2
+        exit_user_error(PROG, f"{run_dir}: untrained runs keep no checkpoint; rerun srl-train method=untrained")
     old = run_dir / "metrics.json"
     base = json.loads(old.read_text()) if old.exists() else {}
     data_dir = (base.get("config") or {}).get("dataset_dir") or str(cfg.dataset.dir)
@@ -38,9 +50,11 @@ def main(argv=None) -> int:
     base.update(metrics)
     (out / "metrics.json").write_text(json.dumps(base, indent=2, default=float))
     v = metrics["val"]
-    print(f"val KNN-MSE {v['knn_mse']:.4g} (floor {v['knn_mse_floor']:.4g}, ratio {v['knn_mse_ratio']:.2f}); "
-          f"NIEQA local {v.get('nieqa_local', float('nan')):.3f} global {v.get('nieqa_global', float('nan')):.3f}; "
-          f"written {out / 'metrics.json'}")
+    nieqa = "; ".join(f"NIEQA {key[6:]} " + (f"{v[key]:.3f}" if v[key] is not None else
+                                              f"not computable ({v['not_computable'][key]})")
+                      for key in ("nieqa_local", "nieqa_global") if key in v)
+    print(f"val KNN-MSE {v['knn_mse']:.4g} (floor {v['knn_mse_floor']:.4g}, ratio {v['knn_mse_ratio']:.2f})"
+          f"{'; ' + nieqa if nieqa else ''}; written {out / 'metrics.json'}")
     return 0
 
 

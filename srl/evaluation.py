@@ -78,12 +78,13 @@ def evaluate_module(module, dm, out_dir: Path, k: int = 5, nieqa: bool = True, f
 def load_run(target: Path):
     from omegaconf import OmegaConf
 
+    from srl.errors import CheckpointError, check_checkpoint
     from srl.module import MODULES
 
     run_dir = target.parent.parent if target.is_file() else target
     cfg_file = run_dir / ".hydra" / "config.yaml"
     if not cfg_file.exists():
-        raise FileNotFoundError(f"{cfg_file}: missing; srl-evaluate needs a run folder written by srl-train")
+        raise CheckpointError(f"{cfg_file}: missing; srl-evaluate needs a run folder written by srl-train")
     cfg = OmegaConf.load(cfg_file)
     if target.is_file():
         ckpt = target
@@ -96,8 +97,9 @@ def load_run(target: Path):
     if cfg.method.name != "ground_truth":
         if ckpt is None:
             if cfg.method.name != "untrained":
-                raise FileNotFoundError(f"{run_dir}/checkpoints: no checkpoint to evaluate")
+                raise CheckpointError(f"{run_dir}/checkpoints: no checkpoint to evaluate")
         else:
+            check_checkpoint(ckpt)
             module = MODULES[cfg.method.name].load_from_checkpoint(ckpt, map_location="cpu")
     return cfg, run_dir, module
 

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 import warnings
 
 import hydra
 from omegaconf import DictConfig
 
 from srl.build import CONF_DIR
-from srl.config import ConfigError
+from srl.errors import exit_user_error, user_error_message
 from srl.training import run
 
 
@@ -22,11 +21,11 @@ def main(cfg: DictConfig) -> float:
 
     try:
         metrics = run(cfg)
-    except ConfigError as exc:
-        if HydraConfig.get().mode == RunMode.MULTIRUN:
+    except Exception as exc:  # a user error (srl.errors): one line, exit 2; a bug keeps its traceback
+        message = user_error_message(exc)
+        if message is None or HydraConfig.get().mode == RunMode.MULTIRUN:
             raise
-        print(f"srl-train: error: {exc}", file=sys.stderr)
-        sys.exit(2)
+        exit_user_error("srl-train", message)
     return float(metrics["val"]["knn_mse"])
 
 

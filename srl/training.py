@@ -27,6 +27,7 @@ from srl.build import (
     find_last_checkpoint,
 )
 from srl.config import check_config
+from srl.errors import CheckpointError, check_checkpoint
 from srl.evaluation import evaluate_module
 
 
@@ -44,7 +45,12 @@ def run(cfg: DictConfig) -> dict:
         resumed = cfg.ckpt_path is not None
         ckpt = None
         if resumed:
-            run_dir, ckpt = find_last_checkpoint(cfg, run_dir)
+            try:
+                found, ckpt = find_last_checkpoint(cfg, run_dir)
+            except FileNotFoundError as e:
+                raise CheckpointError(str(e)) from e
+            check_checkpoint(ckpt)  # (a failure is recorded in this job's own folder)
+            run_dir = found
             print(f"[srl-train] resuming {ckpt}")
         run_dir.mkdir(parents=True, exist_ok=True)
 

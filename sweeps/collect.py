@@ -246,8 +246,9 @@ def main(argv=None) -> int:
     p.add_argument("--quiet", action="store_true", help="do not print results.md")
     args = p.parse_args(argv)
     sweep_dir = Path(args.sweep_dir)
-    if not sweep_dir.is_dir():
-        p.error(f"{sweep_dir}: no such folder")
+    if not sweep_dir.is_dir():  # the user's: one line, exit 2 (argparse's p.error would print the usage too)
+        print(f"srl-collect: error: {sweep_dir}: no such folder", file=sys.stderr)
+        return 2
     summary = collect(sweep_dir, split=args.split, paper_csv=Path(args.paper))
     if not args.quiet:
         print(Path(summary["results_md"]).read_text())

@@ -48,24 +48,29 @@ OPTIONS = ("profile", "seeds", "columns", "jobs", "gpus", "launcher", "runner", 
 SUBDIR = "${hydra.job.num}_${column}_s${seed}"
 
 
+class SweepError(Exception):
+    """The user's mistake (an unknown definition, column or option, a config that does not compose): ``main``
+    prints one line ``sweeps.run: error: ...`` and exits 2."""
+
+
 def load_definition(name: str) -> dict:
     path = Path(name)
     if not (path.suffix in (".yaml", ".yml") and path.exists()):
         path = SWEEPS / f"{name}.yaml"
     if not path.exists():
         known = ", ".join(sorted(p.stem for p in SWEEPS.glob("*.yaml")))
-        raise SystemExit(f"sweeps.run: no sweep definition {name!r} (known: {known}; or a path to a .yaml)")
+        raise SweepError(f"no sweep definition {name!r} (known: {known}; or a path to a .yaml)")
     d = yaml.safe_load(path.read_text())
     for key in ("dataset", "columns", "seeds", "profiles"):
         if key not in d:
-            raise SystemExit(f"sweeps.run: {path}: missing key {key!r}")
+            raise SweepError(f"{path}: missing key {key!r}")
     d.setdefault("name", path.stem)
     d.setdefault("table", None)
     d.setdefault("overrides", [])
     d["columns"] = [c if isinstance(c, dict) else {"column": c, "paper": c} for c in d["columns"]]
     for c in d["columns"]:
         if not (CONF / "experiment" / "cols" / f"{c['column']}.yaml").exists():
-            raise SystemExit(f"sweeps.run: {path}: column {c['column']!r} has no conf/experiment/cols/"
+            raise SweepError(f"{path}: column {c['column']!r} has no conf/experiment/cols/"
                              f"{c['column']}.yaml")
     d["path"] = str(path)
     return d
@@ -89,10 +94,15 @@ def compose_job_config(overrides: list[str]):
     """srl-train's config for these overrides (Hydra's compose API: no torch), to find the dataset folder."""
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
 
     GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        return compose("train", overrides=overrides)
+    try:
+        with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+            return compose("train", overrides=overrides)
+    except (HydraException, OmegaConfBaseException) as e:  # a bad override or config option: the user's
+        raise SweepError(" ".join(str(e).split())) from e
 
 
 def ensure_dataset(cfg, data_root: str | None, extra: list[str]) -> None:
@@ -127,25 +137,33 @@ def progress_monitor(sweep_dir: Path, total: int, stop: threading.Event) -> None
 
 
 def main(argv: list[str] | None = None) -> int:
+    try:
+        return sweep(argv)
+    except SweepError as e:
+        print(f"sweeps.run: error: {e}", file=sys.stderr, flush=True)
+        return 2
+
+
+def sweep(argv: list[str] | None = None) -> int:
     name, opts, extra = parse_argv(sys.argv[1:] if argv is None else argv)
     d = load_definition(name)
     profile = opts.get("profile", "cpu")
     if profile not in d["profiles"]:
-        raise SystemExit(f"sweeps.run: {d['name']} has no profile {profile!r} (has {', '.join(d['profiles'])})")
+        raise SweepError(f"{d['name']} has no profile {profile!r} (has {', '.join(d['profiles'])})")
     seeds = [int(s) for s in opts["seeds"].split(",")] if opts.get("seeds") else [int(s) for s in d["seeds"]]
     columns = d["columns"]
     if opts.get("columns"):
         wanted = opts["columns"].split(",")
         unknown = set(wanted) - {c["column"] for c in columns}
         if unknown:
-            raise SystemExit(f"sweeps.run: columns not in {d['name']}: {', '.join(sorted(unknown))}")
+            raise SweepError(f"columns not in {d['name']}: {', '.join(sorted(unknown))}")
         columns = [c for c in columns if c["column"] in wanted]
     launcher = opts.get("launcher", "joblib")
     if launcher not in ("joblib", "slurm", "basic"):
-        raise SystemExit(f"sweeps.run: launcher must be joblib, slurm or basic, got {launcher!r}")
+        raise SweepError(f"launcher must be joblib, slurm or basic, got {launcher!r}")
     runner = opts.get("runner", "job")
     if runner not in ("job", "srl-train"):
-        raise SystemExit(f"sweeps.run: runner must be job or srl-train, got {runner!r}")
+        raise SweepError(f"runner must be job or srl-train, got {runner!r}")
     gpus = int(opts.get("gpus", 0))
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     jobs = int(opts.get("jobs") or gpus or (2 if profile == "cpu" else 1))

@@ -11,7 +11,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 ENTRY_POINTS = {"srl.train", "srl.evaluate", "sim.generate"}
-GROUND_FLOOR = ["srl/priors.py", "srl/pairs.py", "srl/metrics.py", "srl/models.py", "sim/format.py"]
+GROUND_FLOOR = ["srl/priors.py", "srl/pairs.py", "srl/metrics.py", "srl/nieqa.py", "srl/models.py", "sim/format.py"]
 
 
 def _imports(path: Path) -> set[str]:

@@ -62,9 +62,9 @@ def test_cli_errors(tmp_path):
     res = _cli(tmp_path, "dataset=no_such_dataset")
     assert res.returncode != 0 and "no_such_dataset" in res.stderr
     res = _cli(tmp_path, "dataset=tiny_mobile", "episodes=0")
-    assert res.returncode == 1 and "episodes must be an integer >= 1" in res.stderr
+    assert res.returncode == 2 and "srl-generate: error: episodes must be an integer >= 1" in res.stderr
     res = _cli(tmp_path, "dataset=tiny_mobile", "image_size=8")
-    assert res.returncode == 1 and "image_size must be an integer >= 16" in res.stderr
+    assert res.returncode == 2 and "srl-generate: error: image_size must be an integer >= 16" in res.stderr
 
 
 def test_bad_arguments(tmp_path):

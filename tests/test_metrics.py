@@ -5,16 +5,13 @@ import pytest
 
 from srl.metrics import (
     all_metrics,
-    asim,
     gt_correlation,
     knn_indices,
     knn_mse,
     linear_probe_r2,
-    nieqa,
-    nieqa_global,
-    nieqa_local,
     sequence_clustering_index,
 )
+from srl.nieqa import NotComputable, asim, nieqa, nieqa_global, nieqa_local
 
 
 def _rotation(rng, d):
@@ -227,3 +224,20 @@ def test_all_metrics_keys_and_subsampling():
     assert res["linear_probe_r2"] == pytest.approx(1.0, abs=1e-4)
     res2 = all_metrics(states, gt, episode, nieqa=False)
     assert "nieqa_local" not in res2 and "linear_probe_r2" not in res2
+
+
+def test_nieqa_global_not_computable_on_too_few_points():
+    """A handful of frames gives fewer than 3 representatives: NotComputable with the reason; all_metrics
+    records it as None under not_computable and still returns every other metric."""
+    rng = np.random.default_rng(100)
+    g = rng.normal(size=(12, 3))
+    s = g @ _rotation(rng, 3)
+    with pytest.raises(NotComputable, match="representative points"):
+        nieqa_global(g, s, k=10)
+    with pytest.raises(NotComputable, match="more frames than neighbours"):
+        nieqa_local(g[:8], s[:8], k=10)
+    m = all_metrics(s, g, np.repeat(np.arange(3), 4), k=3)
+    assert m["nieqa_global"] is None and "representative points" in m["not_computable"]["nieqa_global"]
+    assert "nieqa_local" not in m["not_computable"] and 0.0 <= m["nieqa_local"] < 1e-6
+    assert np.isfinite(m["knn_mse"]) and np.isfinite(m["gt_corr_mean"]) and np.isfinite(m["seq_cluster_ratio"])
+    assert "not_computable" not in all_metrics(s, g, np.repeat(np.arange(3), 4), k=3, nieqa=False)

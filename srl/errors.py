@@ -1,0 +1,59 @@
+"""Errors that are the user's to fix (a config value, a dataset file, a checkpoint, missing pretrained weights).
+
+Every command-line tool reports them as one line, ``<prog>: error: <message>`` on stderr, exit status 2, and
+keeps the traceback for everything else (our bugs). The kinds:
+
+- :class:`srl.config.ConfigError`: a bad value in the training config (the message starts with the key);
+- :class:`sim.format.DatasetError`: a dataset folder or file that is missing, stale or corrupt (names the file);
+- :class:`CheckpointError`: a run folder or checkpoint that is missing or cannot be read (names the file);
+- pretrained-weight errors of :mod:`srl.models` (a weights file that is missing or unreadable, or the ImageNet
+  weights that cannot be downloaded offline): their messages start with ``backbone.pretrained``, the key to
+  change.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import NoReturn
+
+from sim.format import DatasetError
+
+
+class UserError(Exception):
+    """A problem the user fixes; reported in one line without a traceback."""
+
+
+class CheckpointError(UserError):
+    """A run folder or checkpoint that is missing or cannot be read."""
+
+
+def user_error_message(exc: BaseException) -> str | None:
+    """The one-line message of a user error, or ``None`` when ``exc`` is a bug (keep its traceback)."""
+    if isinstance(exc, (UserError, DatasetError)):
+        msg = str(exc)
+    elif isinstance(exc, (RuntimeError, OSError, ValueError)) and str(exc).startswith("backbone.pretrained"):
+        msg = str(exc)
+    else:
+        return None
+    return " ".join(line.strip() for line in msg.splitlines() if line.strip()) or type(exc).__name__
+
+
+def exit_user_error(prog: str, message: str) -> NoReturn:
+    print(f"{prog}: error: {message}", file=sys.stderr, flush=True)
+    sys.exit(2)
+
+
+def check_checkpoint(path: str | Path) -> None:
+    """Raise :class:`CheckpointError` naming ``path`` when it is missing or not a readable Lightning checkpoint."""
+    import torch
+
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no such checkpoint")
+    try:
+        ckpt = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as e:  # noqa: BLE001 (truncated, not a torch file, ...: all the file's fault)
+        raise CheckpointError(f"{path}: not a readable checkpoint ({type(e).__name__}: {e})") from e
+    if not isinstance(ckpt, dict) or "state_dict" not in ckpt:
+        raise CheckpointError(f"{path}: not a Lightning checkpoint (no state_dict)")
