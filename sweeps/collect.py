@@ -147,6 +147,16 @@ def cell(values: list[float], paper: float | None) -> str:
     return text + (f" · paper {fmt(paper)}" if paper is not None else "")
 
 
+def shown_path(path: Path) -> str:
+    """``path`` relative to the project root (else to the working directory), as results.md shows it: a
+    committed table does not carry the folder of the machine it ran on."""
+    path = Path(path).resolve()
+    for base in (PAPER_CSV.parent.parent, Path.cwd()):
+        if path.is_relative_to(base.resolve()):
+            return str(path.relative_to(base.resolve()))
+    return str(path)
+
+
 def collect(sweep_dir: str | Path, split: str = "val", paper_csv: Path = PAPER_CSV) -> dict:
     """Write results.csv and results.md into ``sweep_dir``; returns a summary dict."""
     sweep_dir = Path(sweep_dir)
@@ -214,7 +224,7 @@ def collect(sweep_dir: str | Path, split: str = "val", paper_csv: Path = PAPER_C
     md = [f"# {title}: {manifest.get('dataset', '?')} (profile {manifest.get('profile', '?')})", ""]
     if table is not None:
         md.append(f"Paper table {table}. ")
-    md += [f"Sweep folder `{sweep_dir}`; started {manifest.get('started', '?')}; collected "
+    md += [f"Sweep folder `{shown_path(sweep_dir)}`; started {manifest.get('started', '?')}; collected "
            f"{datetime.now().isoformat(timespec='seconds')}; {n_ok}/{len(expected)} jobs ok; split `{split}`.", ""]
     md.append("| " + " | ".join(header) + " |")
     md.append("|" + "---|" * len(header))

@@ -180,3 +180,52 @@ def test_small_run_records_nieqa_global_as_not_computable(small_run, capsys):
     for fig in ("state_space_val.png", "state_space_all.png", "neighbours.png"):
         assert (run_dir / "plots" / fig).stat().st_size > 1000
     assert (run_dir / "states.npz").exists()
+
+
+def test_killed_generator_leaves_scratch_that_the_next_run_removes(tmp_path):
+    """``kill -9`` of a real srl-generate mid-recording leaves ``.<name>.tmp-<pid>-*``; the next run deletes it
+    (its process is gone) and writes the dataset."""
+    import signal
+    import time
+
+    from sim.format import load_dataset
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    args = [sys.executable, "-m", "sim.generate", "dataset=tiny_button", f"data_root={tmp_path}",
+            f"hydra.run.dir={tmp_path / 'hydra'}", "workers=1", "progress=false", "preview=false"]
+    proc = subprocess.Popen([*args, "steps=400"], cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not list(tmp_path.glob(".tiny_button-64px.tmp-*/frames.npy")) and time.time() < deadline:
+        assert proc.poll() is None, "srl-generate ended before it was killed"
+        time.sleep(0.05)
+    time.sleep(0.5)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    left = list(tmp_path.glob(".tiny_button-64px.tmp-*"))
+    assert len(left) == 1 and left[0].name.startswith(f".tiny_button-64px.tmp-{proc.pid}-")
+    res = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert f"{left[0]}: removed, left by an interrupted writer (process {proc.pid} is gone" in res.stdout
+    assert not left[0].exists() and not list(tmp_path.glob(".tiny_button-64px.*"))
+    assert load_dataset(tmp_path / "tiny_button-64px").num_frames == 64
+
+
+def test_scratch_of_a_live_writer_is_kept(tmp_path):
+    from sim.leftovers import remove_stale, scratch_path, stale
+
+    target = tmp_path / "ds"
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        mine = scratch_path(target)  # this process's own scratch folder
+        theirs = tmp_path / scratch_path(target).name.replace(f"-{os.getpid()}-", f"-{live.pid}-")
+        other_host = tmp_path / f".ds.tmp-{live.pid + 1}-otherhost-abcd1234"
+        for p in (mine, theirs, other_host):
+            p.mkdir()
+        assert stale(target) == []
+    finally:
+        live.kill()
+        live.wait()
+    assert stale(target) == [theirs]
+    assert remove_stale(target, say=lambda *a: None) == [theirs] and not theirs.exists()
+    assert mine.exists() and other_host.exists()

@@ -186,3 +186,17 @@ def test_gpu_slots_are_exclusive(tmp_path):
     assert third == first
     f2.close()
     f3.close()
+
+
+def test_results_md_shows_the_sweep_folder_relative(tmp_path, monkeypatch):
+    """results.md names the sweep folder relative to the project root, else to the working directory."""
+    from sweeps.collect import shown_path
+
+    sweep = tmp_path / "multirun" / "t-cpu"
+    sweep.mkdir(parents=True)
+    (sweep / "sweep.json").write_text(json.dumps({"name": "t", "table": None, "columns": [], "seeds": [0]}))
+    monkeypatch.chdir(tmp_path)
+    collect(sweep)
+    assert "Sweep folder `multirun/t-cpu`;" in (sweep / "results.md").read_text()
+    assert shown_path(ROOT / "multirun" / "x") == "multirun/x"
+    assert shown_path(Path("/")) == "/"
