@@ -32,7 +32,7 @@ class KNNMSEMonitor(L.Callback):
         self._reset()
 
     def _reset(self):
-        self._states, self._gt, self._reward, self._episode = [], [], [], []
+        self._states, self._gt, self._reward, self._episode, self._index = [], [], [], [], []
 
     def _active(self, trainer) -> bool:
         return not trainer.sanity_checking and (trainer.current_epoch + 1) % self.every == 0
@@ -47,12 +47,14 @@ class KNNMSEMonitor(L.Callback):
         self._gt.append(batch["state"].cpu())
         self._reward.append(batch["reward"].cpu())
         self._episode.append(batch["episode"].cpu())
+        self._index.append(batch["index"].cpu())
 
     def on_validation_epoch_end(self, trainer, pl_module):
         if not self._active(trainer) or not self._states:
             return
-        states = torch.cat(self._states).numpy()
-        gt = torch.cat(self._gt).numpy()
+        val = _gather_frames(trainer, {"states": self._states, "gt": self._gt, "reward": self._reward,
+                                       "episode": self._episode, "index": self._index})
+        states, gt = val["states"], val["gt"]
         if not np.isfinite(states).all():
             pl_module.log("val/knn_mse", float("inf"))
             return
@@ -60,15 +62,15 @@ class KNNMSEMonitor(L.Callback):
         if self.floor is None:
             self.floor = knn_mse(gt, gt, k=self.k)
         self.history.append(value)
-        pl_module.log("val/knn_mse", value, prog_bar=True)
-        pl_module.log("val/knn_mse_floor", self.floor)
-        pl_module.log("val/knn_mse_ratio", value / max(self.floor, 1e-12))
+        sync = trainer.world_size > 1  # the same value on every rank (gathered frames): keeps Lightning quiet
+        pl_module.log("val/knn_mse", value, prog_bar=True, sync_dist=sync)
+        pl_module.log("val/knn_mse_floor", self.floor, sync_dist=sync)
+        pl_module.log("val/knn_mse_ratio", value / max(self.floor, 1e-12), sync_dist=sync)
         rank_zero_info(f"epoch {trainer.current_epoch + 1}/{trainer.max_epochs}: val/knn_mse {value:.4g} "
                        f"(ground-truth floor {self.floor:.4g}, ratio {value / max(self.floor, 1e-12):.2f})")
         last = trainer.current_epoch + 1 >= (trainer.max_epochs or 0)
-        if self.plot == "epoch" or (self.plot == "end" and last):
-            self._plot(trainer, states, torch.cat(self._reward).numpy(), torch.cat(self._episode).numpy(),
-                       trainer.current_epoch)
+        if trainer.is_global_zero and (self.plot == "epoch" or (self.plot == "end" and last)):
+            self._plot(trainer, states, val["reward"], val["episode"], trainer.current_epoch)
 
     def _plot(self, trainer, states, reward, episode, epoch):
         out = Path(self.out_dir or trainer.default_root_dir) / "plots" / f"state_space_epoch{epoch:03d}.png"
@@ -77,3 +79,19 @@ class KNNMSEMonitor(L.Callback):
             for logger in trainer.loggers:
                 if hasattr(logger, "log_image"):
                     logger.log_image(key="val/state_space", images=[str(out)], step=trainer.global_step)
+
+
+def _gather_frames(trainer, parts: dict) -> dict:
+    """This rank's validation arrays, or under DDP every rank's: each rank saw its share of the validation
+    batches (Lightning's distributed sampler, which pads the ranks to equal length by repeating batches);
+    the frames are put together by frame ``index``, each once, in frame order: the whole validation set."""
+    local = {k: torch.cat(v).numpy() for k, v in parts.items()}
+    if trainer.world_size <= 1:
+        return local
+    import torch.distributed as dist
+
+    every = [None] * trainer.world_size
+    dist.all_gather_object(every, local)
+    index = np.concatenate([p["index"] for p in every])
+    _, first = np.unique(index, return_index=True)  # padding duplicates dropped
+    return {k: np.concatenate([p[k] for p in every])[first] for k in local}

@@ -26,7 +26,7 @@ def main(cfg: DictConfig) -> float:
         if message is None or HydraConfig.get().mode == RunMode.MULTIRUN:
             raise
         exit_user_error("srl-train", message)
-    return float(metrics["val"]["knn_mse"])
+    return float(metrics["val"]["knn_mse"]) if "val" in metrics else float("nan")  # DDP rank > 0: nothing
 
 
 if __name__ == "__main__":

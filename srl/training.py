@@ -14,6 +14,7 @@ from pathlib import Path
 import lightning as L
 import numpy as np
 import torch
+from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import DictConfig, OmegaConf
 
 from srl.build import (
@@ -32,7 +33,8 @@ from srl.evaluation import evaluate_module
 
 
 def run(cfg: DictConfig) -> dict:
-    """One training job; returns the metrics written to ``metrics.json``."""
+    """One training job; returns the metrics written to ``metrics.json`` (under DDP: on rank 0; the other ranks
+    return ``{"status": "ok", "rank": r}`` after training and write nothing)."""
     t0 = time.time()
     run_dir = Path(cfg.run_dir)
     loggers = []
@@ -66,6 +68,8 @@ def run(cfg: DictConfig) -> dict:
             trainer = L.Trainer(default_root_dir=str(run_dir), logger=loggers, callbacks=build_callbacks(cfg, run_dir),
                                 precision=cfg.precision, **tcfg)
             trainer.fit(module, datamodule=dm, ckpt_path=str(ckpt) if ckpt else None)
+            if trainer.global_rank != 0:  # DDP: rank 0 alone evaluates and writes metrics.json, states.npz, plots
+                return {"status": "ok", "rank": int(trainer.global_rank)}
             best = trainer.checkpoint_callback.best_model_path or None
             if cfg.callbacks.evaluate == "best" and best:
                 module = type(module).load_from_checkpoint(best, map_location="cpu")
@@ -89,6 +93,8 @@ def run(cfg: DictConfig) -> dict:
               f"ratio {metrics['val']['knn_mse_ratio']:.2f}); run folder {run_dir}")
         return metrics
     except BaseException as exc:
+        if getattr(rank_zero_only, "rank", 0) != 0:  # DDP: rank 0 records the failure
+            raise
         run_dir.mkdir(parents=True, exist_ok=True)
         (run_dir / "metrics.json").write_text(json.dumps(
             {"status": "failed", "error": f"{type(exc).__name__}: {exc}", "wall_time_s": round(time.time() - t0, 2)},

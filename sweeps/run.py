@@ -11,8 +11,10 @@ yaml file of the same shape. Options (``key=value``; anything else is passed to 
   columns=a,b           a subset of the definition's columns (its order is kept)
   jobs=N                parallel jobs of the local joblib launcher (default: 2 with profile=cpu, else 1)
   gpus=N                local GPUs: jobs=N by default, each running job holds one GPU (trainer.devices=[i])
-  launcher=joblib|slurm|basic   joblib (local processes, torch threads capped at cores // jobs), slurm
-                        (conf/hydra/launcher/slurm.yaml through submitit), basic (Hydra's sequential one)
+  launcher=joblib|slurm|local|basic   joblib (local processes, torch threads capped at cores // jobs), slurm
+                        (conf/hydra/launcher/slurm.yaml through submitit), local (submitit's local executor,
+                        conf/hydra/launcher/local.yaml: the Slurm path's submission on this machine, all jobs
+                        at once), basic (Hydra's sequential one)
   runner=job|srl-train  job (default): sweeps.job, srl-train's run() with failures recorded per job;
                         srl-train: the plain console script (Hydra re-raises the first failure at the end)
   data_root=DIR         where datasets live (also passed to the jobs)
@@ -159,8 +161,8 @@ def sweep(argv: list[str] | None = None) -> int:
             raise SweepError(f"columns not in {d['name']}: {', '.join(sorted(unknown))}")
         columns = [c for c in columns if c["column"] in wanted]
     launcher = opts.get("launcher", "joblib")
-    if launcher not in ("joblib", "slurm", "basic"):
-        raise SweepError(f"launcher must be joblib, slurm or basic, got {launcher!r}")
+    if launcher not in ("joblib", "slurm", "local", "basic"):
+        raise SweepError(f"launcher must be joblib, slurm, local or basic, got {launcher!r}")
     runner = opts.get("runner", "job")
     if runner not in ("job", "srl-train"):
         raise SweepError(f"runner must be job or srl-train, got {runner!r}")
@@ -168,6 +170,8 @@ def sweep(argv: list[str] | None = None) -> int:
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     jobs = int(opts.get("jobs") or gpus or (2 if profile == "cpu" else 1))
     jobs = max(1, min(jobs, len(columns) * len(seeds)))
+    if launcher == "local":  # submitit's local executor starts every job at once
+        jobs = len(columns) * len(seeds)
     data_root = opts.get("data_root")
     sweep_name = f"{d['name']}-{profile}"
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
@@ -185,8 +189,8 @@ def sweep(argv: list[str] | None = None) -> int:
            f"hydra.sweep.dir={sweep_dir}", f"hydra.sweep.subdir={SUBDIR}", "hydra.job.name=train"]
     if launcher == "joblib":
         cmd += ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={jobs}"]
-    elif launcher == "slurm":
-        cmd += ["hydra/launcher=slurm"]
+    elif launcher in ("slurm", "local"):
+        cmd += [f"hydra/launcher={launcher}"]
     if threads:
         cmd.append(f"threads={threads}")
     shown = ("srl-train " if runner == "srl-train" else "python -m sweeps.job ") + shlex.join(cmd[3:])
