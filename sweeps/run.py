@@ -180,7 +180,9 @@ def sweep(argv: list[str] | None = None) -> int:
     common = [f"dataset={d['dataset']}", *d["profiles"][profile], *d.get("overrides", []), *extra]
     if data_root:
         common.append(f"data_root={data_root}")
-    cfg = compose_job_config([*common, f"experiment=cols/{columns[0]['column']}", f"seed={seeds[0]}"])
+    # hydra.launcher.* and the like are the multirun's overrides, not the job config's
+    job_overrides = [o for o in common if not o.lstrip("+~").startswith("hydra")]
+    cfg = compose_job_config([*job_overrides, f"experiment=cols/{columns[0]['column']}", f"seed={seeds[0]}"])
 
     threads = max(1, cores // jobs) if launcher != "slurm" else None
     cmd = [sys.executable, "-m", "sweeps.job" if runner == "job" else "srl.train", "-m",
