@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from srl.build import build_datamodule
-from srl.errors import exit_user_error, user_error_message
+from srl.errors import CheckpointError, exit_user_error, user_error_message
 from srl.evaluation import evaluate_module, load_run
 
 PROG = "srl-evaluate"
@@ -40,7 +40,10 @@ def evaluate(args) -> int:
     if module is None and cfg.method.name == "untrained":
         exit_user_error(PROG, f"{run_dir}: untrained runs keep no checkpoint; rerun srl-train method=untrained")
     old = run_dir / "metrics.json"
-    base = json.loads(old.read_text()) if old.exists() else {}
+    try:
+        base = json.loads(old.read_text()) if old.exists() else {}
+    except ValueError as e:
+        raise CheckpointError(f"{old}: not valid JSON ({e}); move it away to evaluate the run afresh") from e
     data_dir = (base.get("config") or {}).get("dataset_dir") or str(cfg.dataset.dir)
     dm = build_datamodule(cfg, Path(data_dir))
     dm.setup("fit")
