@@ -123,6 +123,13 @@ def build_loggers(cfg, run_dir: Path, resumed: bool):
             group=cfg.sweep_name or None, tags=list(wcfg.tags or []), job_type=cfg.method.name,
             name=f"{cfg.dataset.name}-{cfg.method.name}-{cfg.priors.name}-s{cfg.seed}",
             config=OmegaConf.to_container(cfg, resolve=True)))
+    tbcfg = cfg.logger.get("tensorboard")
+    if tbcfg:
+        from srl.dashboard import RunTensorBoardLogger
+
+        loggers.append(RunTensorBoardLogger(
+            save_dir=str(run_dir), version="tensorboard_resumed" if resumed else "tensorboard",
+            params=OmegaConf.to_container(cfg, resolve=True), log_images=bool(tbcfg.get("log_images", True))))
     return loggers
 
 

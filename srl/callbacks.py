@@ -10,6 +10,7 @@ import numpy as np
 import torch
 from lightning.pytorch.utilities import rank_zero_info
 
+from srl.dashboard import log_figure
 from srl.metrics import knn_mse
 from srl.plots import state_space_figure
 
@@ -18,7 +19,8 @@ class KNNMSEMonitor(L.Callback):
     """Collects the validation states and logs ``val/knn_mse``, ``val/knn_mse_floor`` and their ratio.
 
     ``plot``: "epoch" writes ``plots/state_space_epoch<E>.png`` each epoch, "end" only after the last
-    validation, "none" never.  Images go to W&B too when a WandbLogger is attached and ``log_images``.
+    validation, "none" never.  Each drawn figure goes to TensorBoard (``val/state_space`` at
+    the global step) and, when ``log_images``, to W&B.
     """
 
     def __init__(self, k: int = 5, every_n_epochs: int = 1, plot: str = "end", out_dir: str | None = None,
@@ -73,7 +75,4 @@ class KNNMSEMonitor(L.Callback):
     def _plot(self, trainer, states, reward, episode, epoch):
         out = Path(self.out_dir or trainer.default_root_dir) / "plots" / f"state_space_epoch{epoch:03d}.png"
         state_space_figure(states, reward, episode, out, title=f"validation states, epoch {epoch}")
-        if self.log_images:
-            for logger in trainer.loggers:
-                if hasattr(logger, "log_image"):
-                    logger.log_image(key="val/state_space", images=[str(out)], step=trainer.global_step)
+        log_figure(trainer.loggers, "val/state_space", out, step=trainer.global_step, wandb=self.log_images)

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from srl.dashboard import log_figure
 from srl.metrics import all_metrics, knn_indices
 from srl.plots import neighbour_grid_figure, state_space_figure
 
@@ -56,14 +57,15 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
         q = rng.choice(len(va), size=min(6, len(va)), replace=False)
         figs["neighbours"] = neighbour_grid_figure(dm.data.frames, va[q], va[nn_val[q]], plots / "neighbours.png",
                                                    title=f"{title} nearest neighbours in learned space")
-        for logger in loggers:
-            if hasattr(logger, "log_image"):
-                for key, path in figs.items():
-                    logger.log_image(key=f"eval/{key}", images=[str(path)])
-    for logger in loggers:
-        flat = {f"eval/{split}/{k_}": v for split in ("val", "all") for k_, v in metrics[split].items()
-                if isinstance(v, (int, float)) and np.isfinite(v)}
-        logger.log_metrics(flat)
+        for key, path in figs.items():  # every figure drawn here, to TensorBoard and W&B
+            log_figure(loggers, f"eval/{key}", path)
+    flat = {f"eval/{split}/{k_}": v for split in ("val", "all") for k_, v in metrics[split].items()
+            if isinstance(v, (int, float)) and np.isfinite(v)}
+    for logger in loggers:  # TensorBoard: with the config as hyper-parameters (HParams view)
+        if hasattr(logger, "log_final"):
+            logger.log_final(flat)
+        else:
+            logger.log_metrics(flat)
     return metrics
 
 

@@ -1,3 +1,4 @@
-# CSV metrics in <run_dir>/metrics.csv (always on).
+# CSV metrics in <run_dir>/csv/metrics.csv (always on).
 csv: true
 wandb: null
+tensorboard: null

@@ -5,3 +5,4 @@ wandb:
   entity: null
   tags: []
   log_images: true
+tensorboard: null
