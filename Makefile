@@ -6,8 +6,9 @@ STAMP  := $(VENV)/.installed-stamp
 T      ?= 2
 PROFILE ?= cpu
 SEEDS  ?= 0,1,2
+PORT   ?= 6006
 
-.PHONY: install run test test-slow lint bench-sim bench bench-metrics bench-models table smoke clean
+.PHONY: install run test test-slow lint bench-sim bench bench-metrics bench-models table smoke dashboard clean
 
 install: $(STAMP)
 
@@ -47,6 +48,14 @@ bench: bench-sim bench-metrics bench-models
 # Regenerate a paper table: make table T=3 PROFILE=cpu SEEDS=0,1,2
 table: $(STAMP)
 	$(BIN)/python -m sweeps.run table$(T) profile=$(PROFILE) seeds=$(SEEDS)
+
+# Local dashboard (TensorBoard) on the run folders of outputs/ and multirun/ (runs trained with logger=tensorboard
+# or logger=both): make dashboard [PORT=6006]; served on localhost only.
+dashboard: $(STAMP)
+	@dirs=""; for d in outputs multirun; do test -d $$d && dirs="$$dirs$${dirs:+,}$$d:$$d"; done; \
+	test -n "$$dirs" || { echo "make dashboard: no outputs/ or multirun/ yet (train with logger=tensorboard first)"; exit 1; }; \
+	echo "TensorBoard on $$dirs: open http://localhost:$(PORT)/ (Ctrl+C to stop)"; \
+	$(BIN)/tensorboard --logdir_spec "$$dirs" --host localhost --port $(PORT)
 
 clean:
 	rm -rf outputs multirun .pytest_cache .ruff_cache

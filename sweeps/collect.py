@@ -5,6 +5,7 @@ Reads files only (json, yaml, csv: no torch, lightning or wandb), so it runs any
 job folder ``.hydra/overrides.yaml`` (column from ``experiment=cols/<name>``, ``seed=``) and ``metrics.json``.
 
 - ``results.csv``: long format, one row per (column, seed, split, metric) of every ok job.
+- ``learning_curves.png``, ``results.png``: see ``sweeps.figures`` (``--no-figures`` skips them).
 - ``results.md``: the paper-shaped table (rows = criteria, columns = methods in the table's order), cells
   ``mean ± std (n)`` over seeds with the paper's value beside them, and a "Missing or failed jobs" section
   listing every expected (column, seed) without an ok ``metrics.json``, with its error when there is one.
@@ -21,6 +22,8 @@ from datetime import datetime
 from pathlib import Path
 
 import yaml
+
+from sweeps import figures
 
 PAPER_CSV = Path(__file__).resolve().parent / "paper_tables.csv"
 # (row label, metrics.json key, paper_tables.csv column or "ratio" for paper knn_mse / paper GT knn_mse)
@@ -147,8 +150,9 @@ def cell(values: list[float], paper: float | None) -> str:
     return text + (f" · paper {fmt(paper)}" if paper is not None else "")
 
 
-def collect(sweep_dir: str | Path, split: str = "val", paper_csv: Path = PAPER_CSV) -> dict:
-    """Write results.csv and results.md into ``sweep_dir``; returns a summary dict."""
+def collect(sweep_dir: str | Path, split: str = "val", paper_csv: Path = PAPER_CSV, draw: bool = True) -> dict:
+    """Write results.csv and results.md (and, with ``draw``, learning_curves.png and results.png: see
+    ``sweeps.figures``) into ``sweep_dir``; returns a summary dict."""
     sweep_dir = Path(sweep_dir)
     manifest_path = sweep_dir / "sweep.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
@@ -229,7 +233,10 @@ def collect(sweep_dir: str | Path, split: str = "val", paper_csv: Path = PAPER_C
         else:
             md.append(f"- {col}, seed {seed}: {j['status']}: {j['error']} (`{j['dir']}`)")
     (sweep_dir / "results.md").write_text("\n".join(md) + "\n")
-    return {"sweep_dir": str(sweep_dir), "expected": len(expected), "ok": n_ok,
+    figs = figures.sweep_figures(
+        sweep_dir, rows, jobs, [c["column"] for c in columns], figures.paper_ratios(paper, table, columns),
+        title=f"{title}: {manifest.get('dataset', '?')} (profile {manifest.get('profile', '?')})") if draw else []
+    return {"figures": figs, "sweep_dir": str(sweep_dir), "expected": len(expected), "ok": n_ok,
             "failed": [{"column": c, "seed": s, "status": j["status"] if j else "missing",
                         "error": j["error"] if j else "no job folder"} for c, s, j in bad],
             "results_md": str(sweep_dir / "results.md"), "results_csv": str(sweep_dir / "results.csv"),
@@ -244,15 +251,18 @@ def main(argv=None) -> int:
     p.add_argument("--paper", default=str(PAPER_CSV), help="paper values (default: sweeps/paper_tables.csv)")
     p.add_argument("--strict", action="store_true", help="exit 1 when a job is missing or failed")
     p.add_argument("--quiet", action="store_true", help="do not print results.md")
+    p.add_argument("--no-figures", action="store_true", help="do not draw learning_curves.png and results.png")
     args = p.parse_args(argv)
     sweep_dir = Path(args.sweep_dir)
     if not sweep_dir.is_dir():
         p.error(f"{sweep_dir}: no such folder")
-    summary = collect(sweep_dir, split=args.split, paper_csv=Path(args.paper))
+    summary = collect(sweep_dir, split=args.split, paper_csv=Path(args.paper), draw=not args.no_figures)
     if not args.quiet:
         print(Path(summary["results_md"]).read_text())
     print(f"[srl-collect] {summary['ok']}/{summary['expected']} jobs ok; wrote {summary['results_md']} and "
           f"{summary['results_csv']}", file=sys.stderr)
+    if summary["figures"]:
+        print(f"[srl-collect] figures: {', '.join(summary['figures'])}", file=sys.stderr)
     return 1 if args.strict and summary["failed"] else 0
 
 
