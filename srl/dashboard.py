@@ -67,8 +67,11 @@ def log_figure(loggers, key: str, path: str | Path, step: int | None = None, wan
     """Send the figure saved at ``path`` to every logger that shows images, under ``key``.
 
     TensorBoard (:class:`RunTensorBoardLogger` with ``log_images``): ``add_image`` at ``step`` (default: the
-    last step it logged); W&B (any logger with ``log_image``), when ``wandb``.
+    last step it logged); W&B (any logger with ``log_image``), when ``wandb``.  Rank 0 only (under DDP the
+    other ranks neither draw nor log).
     """
+    if rank_zero_only.rank != 0:
+        return
     for logger in loggers:
         if isinstance(logger, RunTensorBoardLogger):
             if logger.log_images:
