@@ -130,7 +130,7 @@ def learning_curves_figure(curves: dict, out: str | Path, order: list[str] | Non
     """Mean over seeds of the validation KNN-MSE ÷ floor per epoch, band min-max over seeds, log scale."""
     columns = [c for c in (order or []) if c in curves] + [c for c in curves if c not in (order or [])]
     colors, paper = _colors(columns), paper or {}
-    fig, ax = plt.subplots(figsize=(8, 4.8))
+    fig, ax = plt.subplots(figsize=(8, 4.4 + 0.22 * ((len(curves) + 1) // 2)))
     last = max(max(c) for seeds in curves.values() for c in seeds.values())
     for col in columns:
         epochs = sorted({e for c in curves[col].values() for e in c})
@@ -152,9 +152,11 @@ def learning_curves_figure(curves: dict, out: str | Path, order: list[str] | Non
     ax.set_xticks(range(1, last + 1, 1 if last <= 20 else max(1, last // 10)))
     ax.set_xlabel("epoch")
     ax.set_ylabel("validation KNN-MSE ÷ ground-truth floor (log)")
-    note = "lines: mean over seeds, band: lowest to highest seed" + (", ◆: the paper's final value" if paper else "")
+    several = any(len(seeds) > 1 for seeds in curves.values())
+    note = ("lines: mean over seeds, band: lowest to highest seed" if several else "one seed per line") + \
+        (", ◆: the paper's final value" if paper else "")
     ax.set_title((title + "\n" if title else "") + note, fontsize=9)
-    ax.legend(fontsize=8, loc="best", framealpha=0.85)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, frameon=False)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     return _save(fig, out)
