@@ -3,8 +3,11 @@
 Used by ``srl-evaluate`` (``srl.evaluate``, which re-evaluates a finished run) and by the training job,
 which calls :func:`evaluate_module` at its end.  Writes into the run folder:
 
-- ``metrics.json``: ``{"val": {...}, "all": {...}}`` with knn_mse, knn_mse_floor, knn_mse_ratio,
-  nieqa_local/global, gt_corr_mean, seq_cluster_{learned,gt,ratio} and (val) linear_probe_r2;
+- ``metrics.json``: ``{"val": {...}, "train": {...}, "all": {...}}`` with knn_mse, knn_mse_floor,
+  knn_mse_ratio, nieqa_local/global, gt_corr_mean, seq_cluster_{learned,gt,ratio}, (val) linear_probe_r2
+  and, per reference point of the dataset, reference_offset_<name>[_gt] (:mod:`srl.diagnostics`).
+  ``val``: the held-out sequences (our main figure); ``train``: the training sequences, what the paper's
+  KNN-MSE script scored (the split the paper's values are compared with); ``all``: every frame;
 - ``states.npz``: the learned state of every frame (``states``) with ``episode``, ``state`` (ground truth)
   and ``reward``;
 - ``plots/state_space_val.png``, ``plots/state_space_all.png`` (paper Fig. 3-5),
@@ -38,6 +41,7 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
     tr, va = dm.train_frames, dm.val_frames
     metrics = {
         "val": all_metrics(states[va], gt[va], ep[va], k=k, nieqa=nieqa, probe_split=(states[tr], gt[tr])),
+        "train": all_metrics(states[tr], gt[tr], ep[tr], k=k, nieqa=nieqa),
         "all": all_metrics(states, gt, ep, k=k, nieqa=nieqa),
         "k": k, "num_frames": {"all": int(len(gt)), "val": int(len(va)), "train": int(len(tr))},
     }
@@ -61,7 +65,7 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
                 for key, path in figs.items():
                     logger.log_image(key=f"eval/{key}", images=[str(path)])
     for logger in loggers:
-        flat = {f"eval/{split}/{k_}": v for split in ("val", "all") for k_, v in metrics[split].items()
+        flat = {f"eval/{split}/{k_}": v for split in ("val", "train", "all") for k_, v in metrics[split].items()
                 if isinstance(v, (int, float)) and np.isfinite(v)}
         logger.log_metrics(flat)
     return metrics

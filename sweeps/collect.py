@@ -5,8 +5,9 @@ Reads files only (json, yaml, csv: no torch, lightning or wandb), so it runs any
 job folder ``.hydra/overrides.yaml`` (column from ``experiment=cols/<name>``, ``seed=``) and ``metrics.json``.
 
 - ``results.csv``: long format, one row per (column, seed, split, metric) of every ok job.
-- ``results.md``: the paper-shaped table (rows = criteria, columns = methods in the table's order), cells
-  ``mean ± std (n)`` over seeds with the paper's value beside them, and a "Missing or failed jobs" section
+- ``results.md``: one paper-shaped table per split (validation, then training; rows = criteria, columns =
+  methods in the table's order), cells ``mean ± std (n)`` over seeds, the paper's value beside the training
+  split's cells (the paper scored training images), and a "Missing or failed jobs" section
   listing every expected (column, seed) without an ok ``metrics.json``, with its error when there is one.
 """
 
@@ -33,8 +34,15 @@ ROWS = [
     ("Linear-probe R²", "linear_probe_r2", None),
     ("Sequence-clustering ratio", "seq_cluster_ratio", None),
 ]
+SPLITS = ("val", "train", "all")
+SPLIT_TITLES = {"val": "Validation split (held-out sequences: the last 20 %)",
+                "train": "Training split (the sequences the representation was trained on)",
+                "all": "All frames"}
 NOTE = """\
-Cells: mean ± sample std (number of seeds) on the {split} split; "paper" is the value the paper reports.
+Cells: mean ± sample std (number of seeds) on the table's split; "paper" is the value the paper reports, shown
+beside the `{paper_split}` split: the paper's KNN-MSE script scored the images the representation was trained
+on, so the training split is the comparable one, and the validation split (unseen sequences) is the stricter
+test.
 Absolute KNN-MSE values are not comparable with the paper's (its script averaged unsquared distances with
 k = 10 on unnormalised ground truth, and our images, networks and sizes differ): compare orderings and the
 "KNN-MSE ÷ GT floor" row, where the paper value is its method's KNN-MSE divided by its GT row. NIEQA: 0 is
@@ -147,8 +155,17 @@ def cell(values: list[float], paper: float | None) -> str:
     return text + (f" · paper {fmt(paper)}" if paper is not None else "")
 
 
-def collect(sweep_dir: str | Path, split: str = "val", paper_csv: Path = PAPER_CSV) -> dict:
-    """Write results.csv and results.md into ``sweep_dir``; returns a summary dict."""
+def collect(sweep_dir: str | Path, splits: tuple[str, ...] = ("val", "train"), paper_split: str = "train",
+            paper_csv: Path = PAPER_CSV) -> dict:
+    """Write results.csv and results.md into ``sweep_dir``; returns a summary dict.
+
+    ``splits``: the tables of results.md, in order; ``paper_split``: the table whose cells carry the paper's
+    values (``train``: the paper's KNN-MSE script scored its training images).  results.csv holds every split
+    a job's metrics.json has (``val``, ``train``, ``all``).  Jobs written before the train split existed have no
+    ``train`` metrics: their train cells are empty.
+    """
+    if paper_split not in splits:
+        raise ValueError(f"paper_split {paper_split!r} is not one of the splits {splits}")
     sweep_dir = Path(sweep_dir)
     manifest_path = sweep_dir / "sweep.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
@@ -174,7 +191,7 @@ def collect(sweep_dir: str | Path, split: str = "val", paper_csv: Path = PAPER_C
         j = found.get((col, seed))
         if not j or j["status"] != "ok":
             continue
-        for sp in ("val", "all"):
+        for sp in SPLITS:
             for metric, value in (j["metrics"].get(sp) or {}).items():
                 if isinstance(value, (int, float)) and not isinstance(value, bool):
                     rows.append({"column": col, "seed": seed, "split": sp, "metric": metric, "value": value})
@@ -183,29 +200,33 @@ def collect(sweep_dir: str | Path, split: str = "val", paper_csv: Path = PAPER_C
         w.writeheader()
         w.writerows(rows)
 
-    # results.md
+    # results.md: one table per split; the paper's values sit beside the ``paper_split`` table only
     table = manifest.get("table")
     paper = load_paper(paper_csv) if table is not None else {}
     paper_gt = paper.get((int(table), "ground_truth")) if table is not None else None
-    header, cells = ["Criterion"], {}
+    header = ["Criterion"]
     for c in columns:
         name, pname = c["column"], c.get("paper")
         header.append(name if not pname or pname == name else f"{name} (paper: {pname})")
-    lines = []
-    for label, key, pkey in ROWS:
-        row = [label]
-        for c in columns:
-            values = [r["value"] for r in rows if r["column"] == c["column"] and r["split"] == split
-                      and r["metric"] == key]
-            pv = None
-            p = paper.get((int(table), c.get("paper"))) if table is not None and c.get("paper") else None
-            if p is not None and pkey == "ratio":
-                pv = p["knn_mse"] / paper_gt["knn_mse"] if paper_gt else None
-            elif p is not None and pkey:
-                pv = p[pkey]
-            row.append(cell(values, pv))
-            cells[(label, c["column"])] = values
-        lines.append(row)
+    tables, cells = {}, {}
+    for sp in splits:
+        lines = []
+        for label, key, pkey in ROWS:
+            row = [label]
+            for c in columns:
+                values = [r["value"] for r in rows if r["column"] == c["column"] and r["split"] == sp
+                          and r["metric"] == key]
+                pv = None
+                p = (paper.get((int(table), c.get("paper"))) if sp == paper_split and table is not None
+                     and c.get("paper") else None)
+                if p is not None and pkey == "ratio":
+                    pv = p["knn_mse"] / paper_gt["knn_mse"] if paper_gt else None
+                elif p is not None and pkey:
+                    pv = p[pkey]
+                row.append(cell(values, pv))
+                cells[(sp, label, c["column"])] = values
+            lines.append(row)
+        tables[sp] = lines
     bad = [(col, seed, found.get((col, seed))) for col, seed in expected
            if not found.get((col, seed)) or found[(col, seed)]["status"] != "ok"]
     n_ok = len(expected) - len(bad)
@@ -215,11 +236,16 @@ def collect(sweep_dir: str | Path, split: str = "val", paper_csv: Path = PAPER_C
     if table is not None:
         md.append(f"Paper table {table}. ")
     md += [f"Sweep folder `{sweep_dir}`; started {manifest.get('started', '?')}; collected "
-           f"{datetime.now().isoformat(timespec='seconds')}; {n_ok}/{len(expected)} jobs ok; split `{split}`.", ""]
-    md.append("| " + " | ".join(header) + " |")
-    md.append("|" + "---|" * len(header))
-    md += ["| " + " | ".join(r) + " |" for r in lines]
-    md += ["", NOTE.format(split=split), "", "## Missing or failed jobs", ""]
+           f"{datetime.now().isoformat(timespec='seconds')}; {n_ok}/{len(expected)} jobs ok; splits "
+           f"{', '.join(f'`{sp}`' for sp in splits)}; paper values beside the `{paper_split}` split.", ""]
+    for sp in splits:
+        md += [f"## {SPLIT_TITLES.get(sp, sp)}" + (" — the paper's values are compared with this split"
+                                                     if sp == paper_split and table is not None else ""), ""]
+        md.append("| " + " | ".join(header) + " |")
+        md.append("|" + "---|" * len(header))
+        md += ["| " + " | ".join(r) + " |" for r in tables[sp]]
+        md.append("")
+    md += [NOTE.format(paper_split=paper_split), "", "## Missing or failed jobs", ""]
     if not bad:
         md.append("None: every expected job wrote an ok metrics.json.")
     for col, seed, j in bad:
@@ -240,7 +266,10 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="srl-collect", description="Collect a sweep folder into results.csv and "
                                 "a paper-shaped results.md (reads files only).")
     p.add_argument("sweep_dir", help="multirun folder written by `python -m sweeps.run` (or any srl-train -m)")
-    p.add_argument("--split", default="val", choices=["val", "all"], help="split of the table (default: val)")
+    p.add_argument("--splits", default="val,train", help="comma-separated tables of results.md, in order, "
+                   "from val, train, all (default: val,train)")
+    p.add_argument("--paper-split", default="train", choices=list(SPLITS),
+                   help="the split the paper's values are shown beside (default: train)")
     p.add_argument("--paper", default=str(PAPER_CSV), help="paper values (default: sweeps/paper_tables.csv)")
     p.add_argument("--strict", action="store_true", help="exit 1 when a job is missing or failed")
     p.add_argument("--quiet", action="store_true", help="do not print results.md")
@@ -248,7 +277,12 @@ def main(argv=None) -> int:
     sweep_dir = Path(args.sweep_dir)
     if not sweep_dir.is_dir():
         p.error(f"{sweep_dir}: no such folder")
-    summary = collect(sweep_dir, split=args.split, paper_csv=Path(args.paper))
+    splits = tuple(x.strip() for x in args.splits.split(",") if x.strip())
+    unknown = [x for x in splits if x not in SPLITS]
+    if unknown or args.paper_split not in splits:
+        p.error(f"--splits: {args.splits!r}: expected names from {', '.join(SPLITS)}, including --paper-split "
+                f"{args.paper_split}")
+    summary = collect(sweep_dir, splits=splits, paper_split=args.paper_split, paper_csv=Path(args.paper))
     if not args.quiet:
         print(Path(summary["results_md"]).read_text())
     print(f"[srl-collect] {summary['ok']}/{summary['expected']} jobs ok; wrote {summary['results_md']} and "

@@ -31,7 +31,7 @@ def test_evaluate_run_folder_writes_metrics_and_figures(trained_run, capsys):
     m = json.loads((trained_run / "metrics.json").read_text())
     # a run folder is evaluated on the weights srl-train reported on (the final epoch, last.ckpt)
     assert m["val"]["knn_mse"] == pytest.approx(trained["val"]["knn_mse"], rel=1e-5)
-    for split in ("val", "all"):
+    for split in ("val", "train", "all"):  # train: the split the paper's KNN-MSE script scored
         for key in ("knn_mse", "knn_mse_floor", "nieqa_local", "nieqa_global", "gt_corr_mean", "seq_cluster_ratio"):
             assert key in m[split]
     assert "linear_probe_r2" in m["val"]

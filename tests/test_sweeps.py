@@ -27,6 +27,12 @@ def _sweep(args: list[str], timeout: int = 600) -> subprocess.CompletedProcess:
                           text=True, timeout=timeout)
 
 
+def _section(md: str, split: str) -> str:
+    """The part of results.md under the ``split`` table's heading (up to the next heading)."""
+    title = {"val": "## Validation split", "train": "## Training split", "all": "## All frames"}[split]
+    return md.split(title, 1)[1].split("\n## ", 1)[0]
+
+
 def _csv(path: Path) -> list[dict]:
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
@@ -96,13 +102,17 @@ def test_smoke_sweep_is_a_real_multirun(data_root, tiny_button_dir, tmp_path):
     header = next(line for line in md.splitlines() if line.startswith("| Criterion"))
     for col in ("ground_truth", "priors5_freeze3 (paper: priors5)", "supervised"):
         assert col in header
-    knn = next(line for line in md.splitlines() if line.startswith("| KNN-MSE |"))
+    train = _section(md, "train")  # the paper's values sit beside the training split only
+    knn = next(line for line in train.splitlines() if line.startswith("| KNN-MSE |"))
     assert knn.count("(1) · paper") == 3
-    ratio = next(line for line in md.splitlines() if line.startswith("| KNN-MSE ÷ GT floor |"))
+    ratio = next(line for line in train.splitlines() if line.startswith("| KNN-MSE ÷ GT floor |"))
     assert ratio.split("|")[2].strip().startswith("1.00 (1) · paper 1.00")
+    val_knn = next(line for line in _section(md, "val").splitlines() if line.startswith("| KNN-MSE |"))
+    assert val_knn.count("(1)") == 3 and "paper" not in val_knn
     rows = _csv(sweep / "results.csv")
     gt = [r for r in rows if r["column"] == "ground_truth" and r["metric"] == "knn_mse_ratio"]
-    assert {r["split"] for r in gt} == {"val", "all"} and all(float(r["value"]) == pytest.approx(1) for r in gt)
+    assert {r["split"] for r in gt} == {"val", "train", "all"}
+    assert all(float(r["value"]) == pytest.approx(1) for r in gt)
     assert {r["column"] for r in rows} == {"ground_truth", "priors5_freeze3", "supervised"}
     assert "None: every expected job" in md
 
@@ -144,28 +154,41 @@ def test_collector_on_a_hand_made_sweep(tmp_path):
                                                      "columns": cols, "seeds": [0, 1, 2]}))
     for s in range(3):
         _job(tmp_path, f"{s}_gt", "ground_truth", s, {"status": "ok", "val": {"knn_mse": 0.5, "knn_mse_ratio": 1.0},
+                                                       "train": {"knn_mse": 0.3, "knn_mse_ratio": 1.0},
                                                        "all": {"knn_mse": 0.4}})
         _job(tmp_path, f"{s}_p5", "priors5_freeze3", s,
              {"status": "ok", "val": {"knn_mse": [0.1, 0.2, 0.3][s], "knn_mse_ratio": [2.0, 4.0, 6.0][s],
-                                      "nieqa_local": 0.5}, "all": {}})
-    _job(tmp_path, "0_ae", "autoencoder", 0, {"status": "ok", "val": {"knn_mse": 0.9}, "all": {}})
+                                      "nieqa_local": 0.5},
+              "train": {"knn_mse": [0.05, 0.1, 0.15][s], "knn_mse_ratio": [1.0, 2.0, 3.0][s]}, "all": {}})
+    _job(tmp_path, "0_ae", "autoencoder", 0, {"status": "ok", "val": {"knn_mse": 0.9}, "all": {}})  # no train split
     _job(tmp_path, "1_ae", "autoencoder", 1, {"status": "failed", "error": "RuntimeError: boom"})
     _job(tmp_path, "2_ae", "autoencoder", 2, None)  # started, never finished
     summary = collect(tmp_path)
     assert summary["expected"] == 9 and summary["ok"] == 7
     md = (tmp_path / "results.md").read_text()
-    line = next(x for x in md.splitlines() if x.startswith("| KNN-MSE |")).split("|")
-    assert line[2].strip() == "0.500 ± 0.00 (3) · paper 0.0240"
-    assert line[3].strip() == "0.200 ± 0.100 (3) · paper 0.0530"
-    assert line[4].strip() == "0.900 (1) · paper 0.0990"
-    ratio = next(x for x in md.splitlines() if x.startswith("| KNN-MSE ÷ GT floor |")).split("|")
-    assert ratio[3].strip() == f"4.00 ± 2.00 (3) · paper {0.053 / 0.024:#.3g}"
+    assert md.index("## Validation split") < md.index("## Training split")
+    assert "## Training split (the sequences the representation was trained on) — the paper's values are " \
+           "compared with this split" in md
+    val, train = _section(md, "val"), _section(md, "train")
+    line = next(x for x in val.splitlines() if x.startswith("| KNN-MSE |")).split("|")
+    assert [c.strip() for c in line[2:5]] == ["0.500 ± 0.00 (3)", "0.200 ± 0.100 (3)", "0.900 (1)"]
+    ratio = next(x for x in val.splitlines() if x.startswith("| KNN-MSE ÷ GT floor |")).split("|")
+    assert ratio[3].strip() == "4.00 ± 2.00 (3)"
+    line = next(x for x in train.splitlines() if x.startswith("| KNN-MSE |")).split("|")
+    assert line[2].strip() == "0.300 ± 0.00 (3) · paper 0.0240"
+    assert line[3].strip() == "0.100 ± 0.0500 (3) · paper 0.0530"
+    assert line[4].strip() == "– · paper 0.0990"  # the autoencoder job has no train split
+    ratio = next(x for x in train.splitlines() if x.startswith("| KNN-MSE ÷ GT floor |")).split("|")
+    assert ratio[3].strip() == f"2.00 ± 1.00 (3) · paper {0.053 / 0.024:#.3g}"
+    assert summary["cells"][("train", "KNN-MSE ÷ GT floor", "priors5_freeze3")] == [1.0, 2.0, 3.0]
+    assert summary["cells"][("val", "KNN-MSE ÷ GT floor", "priors5_freeze3")] == [2.0, 4.0, 6.0]
     assert "priors5_freeze3 (paper: priors5)" in md
     section = md.split("## Missing or failed jobs")[1]
     assert "autoencoder, seed 1: failed: RuntimeError: boom" in section
     assert "autoencoder, seed 2: missing: no metrics.json" in section
     rows = _csv(tmp_path / "results.csv")
-    assert len([r for r in rows if r["column"] == "priors5_freeze3" and r["metric"] == "knn_mse"]) == 3
+    p5 = [r for r in rows if r["column"] == "priors5_freeze3" and r["metric"] == "knn_mse"]
+    assert sorted((r["split"], r["seed"]) for r in p5) == [(sp, str(s)) for sp in ("train", "val") for s in range(3)]
     assert {"column", "seed", "split", "metric", "value"} == set(rows[0])
     # the CLI, and no heavy imports
     code = ("import sys, sweeps.collect as c; r = c.main([sys.argv[1], '--quiet']); "
