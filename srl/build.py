@@ -12,11 +12,13 @@ import lightning as L
 from hydra.utils import to_absolute_path
 from omegaconf import OmegaConf
 
+from srl.baselines import METHODS as BASELINES
+from srl.baselines import FixedRepresentation
 from srl.config import ConfigError, generate_command
 from srl.data import SRLDataModule
 from srl.module import MODULES
 
-NO_TRAINING = ("ground_truth", "untrained")
+NO_TRAINING = ("ground_truth", "untrained", *BASELINES)  # no Trainer.fit; pixels/pca: srl/baselines.py
 # absolute, so that the console script finds the configs from any working directory
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
@@ -67,7 +69,7 @@ def ensure_dataset(cfg) -> Path:
 
 def build_datamodule(cfg, path: Path) -> SRLDataModule:
     method = cfg.method.name
-    frames = method in ("supervised", "autoencoder")
+    frames = method in ("supervised", "autoencoder", *BASELINES)
     batch = int(cfg.method.get("batch_size") or cfg.batch_size)
     uses_ref = method == "priors" and float(cfg.priors.weights.get("reference_point", 0)) > 0
     return SRLDataModule(
@@ -81,7 +83,7 @@ def build_datamodule(cfg, path: Path) -> SRLDataModule:
         seed=int(cfg.seed), num_workers=int(cfg.num_workers))
 
 
-def build_module(cfg, dm: SRLDataModule) -> L.LightningModule:
+def build_module(cfg, dm: SRLDataModule) -> L.LightningModule | FixedRepresentation:
     method = cfg.method.name
     pretrained = cfg.backbone.pretrained
     if isinstance(pretrained, str):
@@ -104,6 +106,9 @@ def build_module(cfg, dm: SRLDataModule) -> L.LightningModule:
         return MODULES[method](gt_mean=dm.gt_mean.tolist(), gt_std=dm.gt_std.tolist(), **common)
     if method == "autoencoder":
         return MODULES[method](noise_std=float(cfg.method.noise_std), **common)
+    if method in BASELINES:  # fixed representations; PCA is fitted on the training frames only
+        return FixedRepresentation(method, int(cfg.state_dim), cfg.method.get("resolution")).fit(
+            dm.data.frames, dm.train_frames)
     return MODULES[method](**common)
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from srl.module import PRIOR_NAMES
 
-METHODS = ("priors", "supervised", "autoencoder", "ground_truth", "untrained")
+METHODS = ("priors", "supervised", "autoencoder", "ground_truth", "untrained", "pixels", "pca")
 BACKBONE_DEPTH = {"resnet18": 8, "cnn": 5}
 ACTION_MATCH = ("exact", "round", "tolerance")
 

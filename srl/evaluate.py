@@ -8,7 +8,8 @@ import json
 import sys
 from pathlib import Path
 
-from srl.build import build_datamodule
+from srl.baselines import METHODS as BASELINES
+from srl.build import build_datamodule, build_module
 from srl.evaluation import evaluate_module, load_run
 
 
@@ -32,6 +33,8 @@ def main(argv=None) -> int:
     data_dir = (base.get("config") or {}).get("dataset_dir") or str(cfg.dataset.dir)
     dm = build_datamodule(cfg, Path(data_dir))
     dm.setup("fit")
+    if module is None and cfg.method.name in BASELINES:  # no checkpoint: refit (deterministic) on the training frames
+        module = build_module(cfg, dm)
     out = Path(args.out) if args.out else run_dir
     out.mkdir(parents=True, exist_ok=True)
     metrics = evaluate_module(module, dm, out, k=args.k or int(cfg.knn_k), nieqa=not args.no_nieqa)

@@ -25,6 +25,9 @@ from srl.metrics import all_metrics, knn_indices
 from srl.plots import neighbour_grid_figure, state_space_figure
 
 
+NIEQA_MAX_DIM = 16
+
+
 @torch.no_grad()
 def encode_frames(module, dm, which: str = "all") -> np.ndarray:
     module.eval()
@@ -34,8 +37,14 @@ def encode_frames(module, dm, which: str = "all") -> np.ndarray:
 
 def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bool = True,
                     figures: bool = True, title: str = "", loggers=()) -> dict:
-    """Metrics + figures for ``states`` (one row per frame of ``dm``'s dataset, in order)."""
+    """Metrics + figures for ``states`` (one row per frame of ``dm``'s dataset, in order).
+
+    NIEQA is skipped for states of more than ``NIEQA_MAX_DIM`` dimensions (the raw-pixel baseline): ASIM
+    between a 10-point neighbourhood and a 768-d configuration is degenerate (any configuration fits) and
+    needs a d × d Gram matrix per point (tens of GB)."""
     out_dir = Path(out_dir)
+    nieqa_skipped = bool(nieqa) and states.shape[1] > NIEQA_MAX_DIM
+    nieqa = bool(nieqa) and not nieqa_skipped
     a = dm.arrays
     gt, ep, reward = a["state"], a["episode"], a["reward"]
     tr, va = dm.train_frames, dm.val_frames
@@ -43,6 +52,7 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
         "val": all_metrics(states[va], gt[va], ep[va], k=k, nieqa=nieqa, probe_split=(states[tr], gt[tr])),
         "train": all_metrics(states[tr], gt[tr], ep[tr], k=k, nieqa=nieqa),
         "all": all_metrics(states, gt, ep, k=k, nieqa=nieqa),
+        "nieqa_skipped": f"states have {states.shape[1]} > {NIEQA_MAX_DIM} dimensions" if nieqa_skipped else None,
         "k": k, "num_frames": {"all": int(len(gt)), "val": int(len(va)), "train": int(len(tr))},
     }
     np.savez_compressed(out_dir / "states.npz", states=states.astype(np.float32), episode=ep, state=gt,
@@ -75,7 +85,7 @@ def evaluate_module(module, dm, out_dir: Path, k: int = 5, nieqa: bool = True, f
                     loggers=()) -> dict:
     """``module=None`` evaluates the ground truth itself (the floor row)."""
     states = dm.arrays["state"].astype(np.float32) if module is None else encode_frames(module, dm)
-    title = "ground truth" if module is None else type(module).__name__
+    title = "ground truth" if module is None else getattr(module, "method", None) or type(module).__name__
     return evaluate_states(states, dm, out_dir, k=k, nieqa=nieqa, figures=figures, title=title, loggers=loggers)
 
 
@@ -97,7 +107,7 @@ def load_run(target: Path):
         cands = sorted(ckdir.glob(first)) or sorted(ckdir.glob("*.ckpt"))
         ckpt = cands[-1] if cands else None
     module = None
-    if cfg.method.name != "ground_truth":
+    if cfg.method.name not in ("ground_truth", "pixels", "pca"):  # pixels/pca: srl-evaluate rebuilds them
         if ckpt is None:
             if cfg.method.name != "untrained":
                 raise FileNotFoundError(f"{run_dir}/checkpoints: no checkpoint to evaluate")

@@ -71,7 +71,8 @@ def run(cfg: DictConfig) -> dict:
                    "state_dim": int(cfg.state_dim), "seed": int(cfg.seed), "epochs": int(cfg.epochs),
                    "batch_size": int(cfg.batch_size), "lr": float(cfg.lr), "best_checkpoint": best,
                    "evaluated": "none" if method in NO_TRAINING else cfg.callbacks.evaluate,
-                   "sweep_name": cfg.sweep_name, "reference": None if dm.reference is None else
+                   "sweep_name": cfg.sweep_name,
+                   "representation": module.describe() if hasattr(module, "describe") else None, "reference": None if dm.reference is None else
                    {"name": dm.reference.name, "point": dm.reference.point.tolist(),
                     "tolerance": dm.reference.tolerance.tolist()}}
         metrics = evaluate_module(module, dm, run_dir, k=int(cfg.knn_k), nieqa=bool(cfg.nieqa),

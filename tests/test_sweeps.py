@@ -43,7 +43,8 @@ def test_every_column_composes(profile, partial, tmp_path):
     for col in COLS:
         cfg = compose_train([f"experiment=cols/{col}", f"profile={profile}", "dataset=colorful75"], tmp_path)
         assert cfg.column == col
-        freeze = {"ground_truth": cfg.backbone.freeze, "priors5_freeze0": 0}.get(col, partial)
+        freeze = {"ground_truth": cfg.backbone.freeze, "priors5_freeze0": 0, "pixels": cfg.backbone.freeze,
+                  "pca": cfg.backbone.freeze}.get(col, partial)
         assert cfg.backbone.freeze == freeze, col
         assert cfg.method.name == ("priors" if col.startswith("priors") else col)
         if col.startswith("priors"):
@@ -59,9 +60,10 @@ def test_definitions_name_paper_methods_and_columns():
         assert set(d["profiles"]) == {"cpu", "paper"} and "trainer=gpu" in d["profiles"]["paper"]
         for c in d["columns"]:
             assert c["column"] in COLS
-            assert (d["table"], c["paper"]) in paper, (name, c)
-        if name != "smoke":  # every paper method of the table is a column
-            assert {m for t, m in paper if t == d["table"]} == {c["paper"] for c in d["columns"]}
+            assert c["paper"] is None or (d["table"], c["paper"]) in paper, (name, c)  # None: not in the paper
+        if name != "smoke":  # every paper method of the table is a column; the new baselines on every table
+            assert {m for t, m in paper if t == d["table"]} == {c["paper"] for c in d["columns"]} - {None}
+            assert {"pixels", "pca"} <= {c["column"] for c in d["columns"]}
 
 
 def test_slurm_launcher_composes(tmp_path):
