@@ -5,7 +5,8 @@ which calls :func:`evaluate_module` at its end.  Writes into the run folder:
 
 - ``metrics.json``: ``{"val": {...}, "train": {...}, "all": {...}}`` with knn_mse, knn_mse_floor,
   knn_mse_ratio, nieqa_local/global, gt_corr_mean, seq_cluster_{learned,gt,ratio}, (val) linear_probe_r2
-  and, per reference point of the dataset, reference_offset_<name>[_gt] (:mod:`srl.diagnostics`).
+  and (val, train), per reference point of the dataset (``reference_points``), reference_offset_<name> and
+  its ground-truth floor reference_offset_<name>_gt (:mod:`srl.diagnostics`).
   ``val``: the held-out sequences (our main figure); ``train``: the training sequences, what the paper's
   KNN-MSE script scored (the split the paper's values are compared with); ``all``: every frame;
 - ``states.npz``: the learned state of every frame (``states``) with ``episode``, ``state`` (ground truth)
@@ -21,11 +22,25 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from srl.diagnostics import reference_offset
 from srl.metrics import all_metrics, knn_indices
+from srl.pairs import at_reference
 from srl.plots import neighbour_grid_figure, state_space_figure
 
 
 NIEQA_MAX_DIM = 16
+
+
+def reference_points(dm) -> dict:
+    """{name: {"point", "tolerance"}}: the dataset's named reference points, the run's own one (a random one,
+    or a tolerance override) in place of its namesake; the reference-offset diagnostic is computed at each,
+    for every method."""
+    out = {n: {"point": [float(v) for v in r["point"]], "tolerance": [float(v) for v in r["tolerance"]]}
+           for n, r in ((dm.meta.get("reference_points") or {}).items())}
+    ref = getattr(dm, "reference", None)
+    if ref is not None:
+        out[ref.name] = {"point": ref.point.tolist(), "tolerance": ref.tolerance.tolist()}
+    return out
 
 
 @torch.no_grad()
@@ -53,8 +68,14 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
         "train": all_metrics(states[tr], gt[tr], ep[tr], k=k, nieqa=nieqa),
         "all": all_metrics(states, gt, ep, k=k, nieqa=nieqa),
         "nieqa_skipped": f"states have {states.shape[1]} > {NIEQA_MAX_DIM} dimensions" if nieqa_skipped else None,
+        "reference_points": reference_points(dm),
         "k": k, "num_frames": {"all": int(len(gt)), "val": int(len(va)), "train": int(len(tr))},
     }
+    for name, ref in metrics["reference_points"].items():  # srl.diagnostics: what the states do to a sequence offset
+        at = at_reference(torch.from_numpy(gt), torch.tensor(ref["point"]), torch.tensor(ref["tolerance"])).numpy()
+        for split, idx in (("val", va), ("train", tr)):
+            metrics[split][f"reference_offset_{name}"] = reference_offset(states[idx], ep[idx], at[idx])["ratio"]
+            metrics[split][f"reference_offset_{name}_gt"] = reference_offset(gt[idx], ep[idx], at[idx])["ratio"]
     np.savez_compressed(out_dir / "states.npz", states=states.astype(np.float32), episode=ep, state=gt,
                         reward=reward, val_mask=np.isin(np.arange(len(gt)), va))
     if figures:

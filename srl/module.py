@@ -91,6 +91,9 @@ class PriorsModule(EncoderModule):
         if self.weights["reference_point"] > 0:
             # pairs among the distinct frames of the step that lie at the reference point
             out["reference"] = P.mask_to_pairs(P.reference_mask(batch["frame_state"], self.ref_point, self.ref_tol))
+            # logged as pairs/reference_cross: only pairs across sequences can pull sequence offsets together
+            frame_ep = P.frame_episodes(batch["idx_t"], batch["idx_t1"], batch["episode"], len(batch["frame_state"]))
+            out["reference_cross"] = P.cross_episode_pairs(out["reference"], frame_ep)
         return out
 
     def prior_losses(self, s_all: torch.Tensor, batch, pairs: dict) -> dict[str, torch.Tensor]:

@@ -30,6 +30,8 @@ __all__ = [
     "action_keys",
     "at_reference",
     "causality_mask",
+    "cross_episode_pairs",
+    "frame_episodes",
     "mask_to_pairs",
     "reference_mask",
     "same_action_mask",
@@ -126,6 +128,27 @@ def reference_mask(
     at = at_reference(state_gt, point, tolerance)
     mask = at[:, None] & at[None, :]
     return _upper(_cross_episode(mask, episode, cross_episode_only))
+
+
+def frame_episodes(idx_t: Tensor, idx_t1: Tensor, episode: Tensor, n_frames: int) -> Tensor:
+    """[n_frames] episode id of each distinct frame of a step (−1 for a frame no transition refers to).
+
+    A step's batch carries each distinct frame once; transition b is frames ``idx_t[b]`` → ``idx_t1[b]`` of
+    sequence ``episode[b]``, so both frames get that id.
+    """
+    episode = torch.as_tensor(episode)
+    out = torch.full((int(n_frames),), -1, dtype=episode.dtype, device=episode.device)
+    out[torch.as_tensor(idx_t, device=episode.device)] = episode
+    out[torch.as_tensor(idx_t1, device=episode.device)] = episode
+    return out
+
+
+def cross_episode_pairs(pairs: Tensor, episode: Tensor) -> Tensor:
+    """The rows (i, j) of ``pairs`` [P, 2] whose ``episode[i] != episode[j]`` (pairs across sequences)."""
+    episode = torch.as_tensor(episode, device=pairs.device)
+    if pairs.shape[0] == 0:
+        return pairs
+    return pairs[episode[pairs[:, 0]] != episode[pairs[:, 1]]]
 
 
 def mask_to_pairs(

@@ -145,3 +145,19 @@ def test_action_keys():
     assert (keys[:5] > ids.max().item()).all()
     keys_vec = P.action_keys(np.zeros((4, 2)), None, "exact")
     assert np.array_equal(keys_vec, np.zeros(4, dtype=np.int64))
+
+
+def test_frame_episodes_and_cross_episode_pairs():
+    # transitions 0->1 and 1->2 of sequence 5, 3->4 of sequence 7; frame 5 unused
+    ep = P.frame_episodes(torch.tensor([0, 1, 3]), torch.tensor([1, 2, 4]), torch.tensor([5, 5, 7]), 6)
+    assert ep.tolist() == [5, 5, 5, 7, 7, -1]
+    pairs = torch.tensor([[0, 1], [0, 3], [2, 4], [3, 4]])
+    assert P.cross_episode_pairs(pairs, ep).tolist() == [[0, 3], [2, 4]]
+    assert P.cross_episode_pairs(torch.zeros(0, 2, dtype=torch.long), ep).shape == (0, 2)
+    # against a brute-force count on a random batch
+    g = torch.Generator().manual_seed(0)
+    e = torch.randint(0, 3, (12,), generator=g)
+    mask = P.reference_mask(torch.rand(12, 2, generator=g), torch.tensor([0.5, 0.5]), torch.tensor([0.3, 0.3]))
+    pr = P.mask_to_pairs(mask)
+    brute = sum(1 for i, j in pr.tolist() if e[i] != e[j])
+    assert len(P.cross_episode_pairs(pr, e)) == brute
