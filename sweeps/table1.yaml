@@ -10,6 +10,7 @@ columns:                      # in the paper's order: our column (conf/experimen
   - {column: priors5_freeze3, paper: priors5_freeze3}
   - {column: autoencoder, paper: autoencoder}
   - {column: priors5_freeze0, paper: priors5_freeze0}
+  - {column: priors5_ref_random, paper: null}  # the paper's random reference location (its text, no number)
   - {column: pixels, paper: null}       # not in the paper (#8): raw image, 16 px (conf/method/pixels.yaml)
   - {column: pca, paper: null}          # not in the paper (#8): PCA of the training images (conf/method/pca.yaml)
 seeds: [0, 1, 2]

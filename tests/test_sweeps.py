@@ -48,7 +48,9 @@ def test_every_column_composes(profile, partial, tmp_path):
         assert cfg.backbone.freeze == freeze, col
         assert cfg.method.name == ("priors" if col.startswith("priors") else col)
         if col.startswith("priors"):
-            assert cfg.priors.name == ("four" if col.startswith("priors4") else "five")
+            assert cfg.priors.name == ("four" if col.startswith("priors4") else
+                                       "five_random" if "random" in col else "five")
+            assert cfg.priors.reference.mode == ("random" if "random" in col else "adhoc")
         assert cfg.dataset.reference == {"priors5_ref_begin": "start"}.get(col, "button")
 
 
@@ -64,6 +66,8 @@ def test_definitions_name_paper_methods_and_columns():
         if name != "smoke":  # every paper method of the table is a column; the new baselines on every table
             assert {m for t, m in paper if t == d["table"]} == {c["paper"] for c in d["columns"]} - {None}
             assert {"pixels", "pca"} <= {c["column"] for c in d["columns"]}
+        if name == "table1":  # the paper's random reference location
+            assert any("random" in c["column"] for c in d["columns"])
 
 
 def test_slurm_launcher_composes(tmp_path):
