@@ -12,7 +12,8 @@ which calls :func:`evaluate_module` at its end.  Writes into the run folder:
 - ``states.npz``: the learned state of every frame (``states``) with ``episode``, ``state`` (ground truth)
   and ``reward``;
 - ``plots/state_space_val.png``, ``plots/state_space_all.png`` (paper Fig. 3-5),
-  ``plots/neighbours.png`` (paper Fig. 6: validation queries and their nearest neighbours in learned space).
+  ``plots/neighbours.png`` (paper Fig. 6: validation queries and their nearest neighbours in learned space),
+  and for the autoencoder ``plots/reconstructions.png`` (validation frames and their reconstructions).
 """
 
 from __future__ import annotations
@@ -24,8 +25,9 @@ import torch
 
 from srl.diagnostics import reference_offset
 from srl.metrics import all_metrics, knn_indices
+from srl.models import IMAGENET_MEAN, IMAGENET_STD
 from srl.pairs import at_reference
-from srl.plots import neighbour_grid_figure, state_space_figure
+from srl.plots import neighbour_grid_figure, reconstruction_figure, state_space_figure
 
 
 NIEQA_MAX_DIM = 16
@@ -107,7 +109,51 @@ def evaluate_module(module, dm, out_dir: Path, k: int = 5, nieqa: bool = True, f
     """``module=None`` evaluates the ground truth itself (the floor row)."""
     states = dm.arrays["state"].astype(np.float32) if module is None else encode_frames(module, dm)
     title = "ground truth" if module is None else getattr(module, "method", None) or type(module).__name__
-    return evaluate_states(states, dm, out_dir, k=k, nieqa=nieqa, figures=figures, title=title, loggers=loggers)
+    metrics = evaluate_states(states, dm, out_dir, k=k, nieqa=nieqa, figures=figures, title=title, loggers=loggers)
+    if figures and hasattr(module, "dae"):  # the autoencoder: does it reconstruct the robot?
+        path = reconstructions(module, dm, Path(out_dir) / "plots" / "reconstructions.png")
+        for logger in loggers:
+            if hasattr(logger, "log_image"):
+                logger.log_image(key="eval/reconstructions", images=[str(path)])
+    return metrics
+
+
+@torch.no_grad()
+def reconstruct(module, frames_uint8: torch.Tensor) -> np.ndarray:
+    """The autoencoder's reconstructions (no input noise: eval mode) as (n, H, W, 3) floats in [0, 1]."""
+    module.eval()
+    x = module.prepare(frames_uint8)
+    _, recon = module.dae(x)
+    return to_image(recon.float().cpu(), module.hparams.normalize)
+
+
+def to_image(x: torch.Tensor, mode: str = "simple") -> np.ndarray:
+    """The inverse of :func:`srl.models.preprocess`: normalised (n, 3, H, W) -> (n, H, W, 3) in [0, 1] units."""
+    if mode == "imagenet":
+        x = x * torch.tensor(IMAGENET_STD).view(3, 1, 1) + torch.tensor(IMAGENET_MEAN).view(3, 1, 1)
+    else:
+        x = x + 0.5
+    return x.movedim(-3, -1).numpy()
+
+
+def reconstructions(module, dm, path: Path, n: int = 8) -> Path:
+    """``plots/reconstructions.png``: ``n`` validation frames (seeded choice, half of them with a non-zero
+    reward when there are such frames: the robot at the goal or the hand on the button) and their
+    reconstructions."""
+    va = dm.val_frames
+    rng = np.random.default_rng(0)
+    rewarded = va[dm.arrays["reward"][va] != 0]
+    k = min(n // 2, len(rewarded))
+    pick = np.concatenate([rng.choice(rewarded, size=k, replace=False) if k else np.zeros(0, np.int64),
+                           rng.choice(np.setdiff1d(va, rewarded) if len(va) > len(rewarded) else va,
+                                      size=min(n - k, len(va)), replace=False)])
+    pick = np.sort(pick.astype(np.int64))
+    frames = torch.from_numpy(np.ascontiguousarray(dm.data.frames[pick]))
+    labels = [f"ep {int(dm.arrays['episode'][i])} t {int(dm.arrays['step'][i])} r {dm.arrays['reward'][i]:g}"
+              for i in pick]
+    return reconstruction_figure(frames.numpy(), reconstruct(module, frames), path,
+                                 title="autoencoder: validation frames (top) and reconstructions (bottom)",
+                                 labels=labels)
 
 
 def load_run(target: Path):

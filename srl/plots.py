@@ -74,3 +74,27 @@ def neighbour_grid_figure(frames, queries: np.ndarray, neighbours: np.ndarray, p
                     side.set_edgecolor("red")
                     side.set_linewidth(2)
     return _save(fig, path, title, dpi=100)
+
+
+def reconstruction_figure(inputs: np.ndarray, reconstructions: np.ndarray, path: str | Path, title: str = "",
+                          labels: list[str] | None = None) -> Path:
+    """Top row: input frames (uint8 or [0, 1] floats, (n, H, W, 3)); bottom row: the autoencoder's
+    reconstructions of them (the same layout, clipped to [0, 1]).  ``labels``: one caption per column."""
+    inputs = np.asarray(inputs)
+    inputs = inputs.astype(np.float32) / 255.0 if inputs.dtype == np.uint8 else inputs.astype(np.float32)
+    recon = np.clip(np.asarray(reconstructions, dtype=np.float32), 0.0, 1.0)
+    if inputs.shape != recon.shape or inputs.ndim != 4:
+        raise ValueError(f"inputs {inputs.shape} and reconstructions {recon.shape} must both be (n, H, W, C)")
+    n = len(inputs)
+    fig, axes = plt.subplots(2, n, figsize=(1.6 * n, 3.5), squeeze=False)
+    for c in range(n):
+        for r, img in enumerate((inputs[c], recon[c])):
+            ax = axes[r, c]
+            ax.imshow(np.clip(img, 0.0, 1.0))
+            ax.set_xticks([])
+            ax.set_yticks([])
+        if labels is not None:
+            axes[0, c].set_title(labels[c], fontsize=7)
+    axes[0, 0].set_ylabel("input", fontsize=8)
+    axes[1, 0].set_ylabel("reconstruction", fontsize=8)
+    return _save(fig, path, title, dpi=110)
