@@ -29,7 +29,6 @@ from srl.models import IMAGENET_MEAN, IMAGENET_STD
 from srl.pairs import at_reference
 from srl.plots import neighbour_grid_figure, reconstruction_figure, state_space_figure
 
-
 NIEQA_MAX_DIM = 16
 
 

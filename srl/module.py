@@ -19,7 +19,36 @@ from srl import pairs as P
 from srl import priors
 from srl.models import ConvDecoder, DenoisingAutoencoder, build_encoder, preprocess
 
-PRIOR_NAMES = ("temporal", "proportionality", "repeatability", "causality", "reference_point")
+PRIOR_NAMES = ("temporal", "proportionality", "repeatability", "causality", "reference_point", "episode")
+
+
+class _ReverseGradient(torch.autograd.Function):
+    """Identity forward; the gradient multiplied by −scale backward (Ganin & Lempitsky 2015)."""
+
+    @staticmethod
+    def forward(ctx, x, scale):
+        ctx.scale = float(scale)
+        return x.view_as(x)
+
+    @staticmethod
+    def backward(ctx, grad):
+        return -ctx.scale * grad, None
+
+
+def reverse_gradient(x: torch.Tensor, scale: float = 1.0) -> torch.Tensor:
+    return _ReverseGradient.apply(x, scale)
+
+
+class EpisodeDiscriminator(torch.nn.Module):
+    """Logit that two states (s_i, s_j) come from the same sequence: the episode prior's adversary."""
+
+    def __init__(self, state_dim: int, hidden: int = 64):
+        super().__init__()
+        self.net = torch.nn.Sequential(torch.nn.Linear(2 * state_dim, hidden), torch.nn.ReLU(),
+                                       torch.nn.Linear(hidden, hidden), torch.nn.ReLU(), torch.nn.Linear(hidden, 1))
+
+    def forward(self, s_i: torch.Tensor, s_j: torch.Tensor) -> torch.Tensor:
+        return self.net(torch.cat([s_i, s_j], -1))[:, 0]
 
 
 class EncoderModule(L.LightningModule):
@@ -79,6 +108,11 @@ class PriorsModule(EncoderModule):
         tol = torch.as_tensor(reference_tolerance if reference_tolerance is not None else [], dtype=torch.float32)
         self.register_buffer("ref_point", ref, persistent=False)
         self.register_buffer("ref_tol", tol, persistent=False)
+        # the episode prior (weights.episode > 0): a discriminator of same/different sequence on state pairs,
+        # trained on the loss while the encoder receives its reversed gradient; its parameters are optimised
+        # with the encoder's (EncoderModule.configure_optimizers takes every trainable parameter)
+        self.episode_discriminator = (EpisodeDiscriminator(int(self.hparams.state_dim))
+                                      if self.weights["episode"] > 0 else None)
 
     def batch_pairs(self, batch) -> dict[str, torch.Tensor]:
         """Index pairs per prior for one batch of transitions (tensor ops only)."""
@@ -88,12 +122,15 @@ class PriorsModule(EncoderModule):
                                   cross_episode_only=h.cross_episode_only, episode=batch["episode"])
         out = {"same_action": P.mask_to_pairs(same),
                "causality": P.mask_to_pairs(P.causality_mask(same, batch["reward_next"]))}
+        frame_ep = P.frame_episodes(batch["idx_t"], batch["idx_t1"], batch["episode"], len(batch["frame_state"]))
         if self.weights["reference_point"] > 0:
             # pairs among the distinct frames of the step that lie at the reference point
             out["reference"] = P.mask_to_pairs(P.reference_mask(batch["frame_state"], self.ref_point, self.ref_tol))
             # logged as pairs/reference_cross: only pairs across sequences can pull sequence offsets together
-            frame_ep = P.frame_episodes(batch["idx_t"], batch["idx_t1"], batch["episode"], len(batch["frame_state"]))
             out["reference_cross"] = P.cross_episode_pairs(out["reference"], frame_ep)
+        if self.weights["episode"] > 0:
+            # one balanced partner per distinct frame (half same sequence, half another); pairs/episode_same
+            out["episode"], out["episode_same"] = P.episode_pairs(frame_ep)  # [P, 2] pairs, [P] bool labels
         return out
 
     def prior_losses(self, s_all: torch.Tensor, batch, pairs: dict) -> dict[str, torch.Tensor]:
@@ -107,7 +144,15 @@ class PriorsModule(EncoderModule):
             "causality": priors.causality(s, pairs["causality"]) if w["causality"] else zero,
             "reference_point": (priors.reference_point(s_all, pairs["reference"]) if w["reference_point"]
                                 else zero),
+            "episode": zero,
         }
+        if w["episode"]:
+            pr = pairs["episode"]
+            r = reverse_gradient(s_all)  # the discriminator descends the loss, the encoder ascends it
+            logits = self.episode_discriminator(r[pr[:, 0]], r[pr[:, 1]])
+            same = pairs["episode_same"]
+            losses["episode"] = priors.episode_discrimination(logits, same)
+            self._episode_acc = ((logits > 0) == same).float().mean() if len(pr) else None
         return losses
 
     def training_step(self, batch, batch_idx):
@@ -120,8 +165,12 @@ class PriorsModule(EncoderModule):
         for k, v in losses.items():
             if self.weights[k]:
                 self.log(f"train/{k}", v, batch_size=bs)
-        for k, v in pairs.items():
-            self.log(f"pairs/{k}", float(len(v)), batch_size=bs, reduce_fx="mean")
+        if self.weights["episode"] and getattr(self, "_episode_acc", None) is not None:
+            # 0.5: the states no longer tell the discriminator which sequence they come from
+            self.log("train/episode_discriminator_acc", self._episode_acc, batch_size=bs)
+        for k, v in pairs.items():  # pair counts; a bool label vector (episode_same) logs its number of True
+            n = float(v.sum()) if v.dtype == torch.bool else float(len(v))
+            self.log(f"pairs/{k}", n, batch_size=bs, reduce_fx="mean")
         return loss
 
 

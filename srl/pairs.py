@@ -31,6 +31,7 @@ __all__ = [
     "at_reference",
     "causality_mask",
     "cross_episode_pairs",
+    "episode_pairs",
     "frame_episodes",
     "mask_to_pairs",
     "reference_mask",
@@ -149,6 +150,32 @@ def cross_episode_pairs(pairs: Tensor, episode: Tensor) -> Tensor:
     if pairs.shape[0] == 0:
         return pairs
     return pairs[episode[pairs[:, 0]] != episode[pairs[:, 1]]]
+
+
+def episode_pairs(episode: Tensor, generator: torch.Generator | None = None) -> tuple[Tensor, Tensor]:
+    """Balanced pairs for the episode discriminator: for every frame i with a known episode (≥ 0), one
+    partner j ≠ i, drawn with probability 1/2 from the same sequence and 1/2 from another one (uniformly
+    within that set; when one of the two sets is empty, from the other).
+
+    Returns (pairs [P, 2], same [P] bool: episode_i == episode_j).  Tensor ops only; reproducible with
+    ``generator`` (a CPU generator: the draws are made on the CPU).
+    """
+    ep = torch.as_tensor(episode).cpu()
+    known = ep >= 0
+    same_m = (ep[:, None] == ep[None, :]) & known[:, None] & known[None, :]
+    same_m.fill_diagonal_(False)
+    other_m = (ep[:, None] != ep[None, :]) & known[:, None] & known[None, :]
+    rows = torch.nonzero(known & (same_m.any(1) | other_m.any(1)), as_tuple=False)[:, 0]
+    if rows.numel() == 0:
+        empty = torch.zeros(0, 2, dtype=torch.long)
+        return empty.to(episode.device), torch.zeros(0, dtype=torch.bool, device=episode.device)
+    want_same = torch.rand(len(rows), generator=generator) < 0.5
+    want_same = torch.where(same_m[rows].any(1), want_same, torch.zeros_like(want_same))
+    want_same = torch.where(other_m[rows].any(1), want_same, torch.ones_like(want_same))
+    cand = torch.where(want_same[:, None], same_m[rows], other_m[rows]).float()
+    j = torch.multinomial(cand, 1, generator=generator)[:, 0]
+    pairs = torch.stack([rows, j], 1)
+    return pairs.to(episode.device), (ep[rows] == ep[j]).to(episode.device)
 
 
 def mask_to_pairs(

@@ -20,6 +20,7 @@ from torch import Tensor
 __all__ = [
     "PRIORS",
     "causality",
+    "episode_discrimination",
     "prior_losses",
     "proportionality",
     "reference_point",
@@ -104,6 +105,21 @@ def reference_point(s: Tensor, pairs: Tensor) -> Tensor:
         return _zero(s)
     i, j = pairs[:, 0], pairs[:, 1]
     return ((s[i] - s[j]) ** 2).sum(-1).mean()
+
+
+def episode_discrimination(logits: Tensor, same: Tensor) -> Tensor:
+    """Episode prior (srl-zoo's answer to per-sequence clustering, after Ganin & Lempitsky 2015): the
+    binary cross-entropy of a discriminator that tells whether two states come from the same sequence,
+
+        L_ep = −E[ y log σ(z) + (1 − y) log(1 − σ(z)) ],   z = D(s_i, s_j),  y = 1[episode_i = episode_j].
+
+    logits: [P] discriminator outputs z; same: [P] 0/1 (or bool) labels y.  The discriminator minimises it;
+    the encoder, through a gradient-reversal layer (:mod:`srl.module`), maximises it, so that states stop
+    carrying the sequence's identity.  log 2 for an uninformed discriminator (z = 0).
+    """
+    if logits.shape[0] == 0:
+        return _zero(logits)
+    return torch.nn.functional.binary_cross_entropy_with_logits(logits, same.to(logits.dtype))
 
 
 # name -> function; the argument lists differ, see prior_losses for a uniform entry point.

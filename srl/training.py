@@ -72,7 +72,8 @@ def run(cfg: DictConfig) -> dict:
                    "batch_size": int(cfg.batch_size), "lr": float(cfg.lr), "best_checkpoint": best,
                    "evaluated": "none" if method in NO_TRAINING else cfg.callbacks.evaluate,
                    "sweep_name": cfg.sweep_name,
-                   "representation": module.describe() if hasattr(module, "describe") else None, "reference": None if dm.reference is None else
+                   "representation": module.describe() if hasattr(module, "describe") else None,  # pixels, pca
+                   "reference": None if dm.reference is None else
                    {"name": dm.reference.name, "point": dm.reference.point.tolist(),
                     "tolerance": dm.reference.tolerance.tolist()}}
         metrics = evaluate_module(module, dm, run_dir, k=int(cfg.knn_k), nieqa=bool(cfg.nieqa),

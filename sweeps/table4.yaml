@@ -9,6 +9,8 @@ columns:
   - {column: autoencoder, paper: autoencoder}
   - {column: priors5_ref_button, paper: priors5_ref_button}
   - {column: priors5_ref_begin, paper: priors5_ref_begin}
+  - {column: priors4_episode, paper: null}  # not in the paper (#8): 4 priors + srl-zoo's episode prior
+  - {column: priors5_episode, paper: null}  # not in the paper (#8): 5 priors + the episode prior
   - {column: pixels, paper: null}       # not in the paper (#8): raw image, 16 px (conf/method/pixels.yaml)
   - {column: pca, paper: null}          # not in the paper (#8): PCA of the training images (conf/method/pca.yaml)
 seeds: [0, 1, 2]

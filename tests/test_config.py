@@ -52,7 +52,8 @@ def test_every_method_and_backbone_instantiates(method, backbone, synthetic_dir,
     if method != "ground_truth":
         module = build_module(cfg, dm)
         batch = next(iter(dm.val_dataloader()))
-        assert module.encode(batch["frames"]).shape == (len(batch["frames"]), 2)
+        dim = 16 * 16 * 3 if method == "pixels" else 2  # pixels: the 16 px image is the state
+        assert module.encode(batch["frames"]).shape == (len(batch["frames"]), dim)
 
 
 @pytest.mark.parametrize("override,key", [

@@ -10,6 +10,8 @@ weights:
                      # See docs/results/README.md.  priors.weights.causality=1 gives equal weights.
   reference_point: 1.0   # 3 helps complex_3d (five priors 9.93 vs 12.6) but broke 1 of 3 seeds of mobile_robot
                           # (17.96); see docs/results/README.md.  priors.weights.reference_point=3 to try it.
+  episode: 0.0          # srl-zoo's episode prior (not in the paper): a same/different-sequence discriminator on
+                        # state pairs, its gradient reversed into the encoder.  Columns priors{4,5}_episode.
 reference:
   mode: adhoc          # adhoc: the dataset's reference point named by dataset.reference; random: a random training state
   tolerance: null      # per-axis tolerance override (list); null: the dataset's own
