@@ -48,6 +48,31 @@ def downsample_chunked(frames, resolution: int, index=None, chunk: int = 2048) -
     return np.concatenate(parts)
 
 
+def pixel_weights(frames, index, floor: float = 0.02, chunk: int = 2048) -> np.ndarray:
+    """Per-pixel reconstruction weights from the training frames ``frames[index]``: w = 1 / (σ + floor), σ the
+    pixel's standard deviation over the frames (in [0, 1] units), normalised to mean(w²) = 1; shape (C, H, W).
+
+    The autoencoder's option ``method.pixel_weighting`` (#8 §5): a plain MSE on the whole image barely feels a
+    small moving object (the mobile robot covers ~0.6 % of the pixels of a constant room), and the
+    reconstruction converges to the empty room.  Standardising the error per pixel, as one standardises
+    features, makes the pixels that change count; ``floor`` (5 grey levels) bounds the weight of pixels that
+    never change.  Images only: no ground truth.
+    """
+    idx = np.asarray(index, dtype=np.int64)
+    total = total_sq = None
+    for i in range(0, len(idx), chunk):
+        x = np.asarray(frames[idx[i:i + chunk]], dtype=np.float64) / 255.0
+        s, sq = x.sum(0), (x * x).sum(0)
+        total, total_sq = (s, sq) if total is None else (total + s, total_sq + sq)
+    if total is None:
+        raise ValueError("pixel_weights: no training frames")
+    mean = total / len(idx)
+    std = np.sqrt(np.maximum(total_sq / len(idx) - mean * mean, 0.0))
+    w = 1.0 / (std + float(floor))
+    w /= np.sqrt((w * w).mean())
+    return np.moveaxis(w, -1, 0).astype(np.float32)  # (H, W, C) -> (C, H, W)
+
+
 class PCA:
     """Principal components of the rows of ``x`` (centred on their mean); ``fit`` then ``transform``."""
 

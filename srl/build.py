@@ -13,7 +13,7 @@ from hydra.utils import to_absolute_path
 from omegaconf import OmegaConf
 
 from srl.baselines import METHODS as BASELINES
-from srl.baselines import FixedRepresentation
+from srl.baselines import FixedRepresentation, pixel_weights
 from srl.config import ConfigError, generate_command
 from srl.data import SRLDataModule
 from srl.module import MODULES
@@ -105,7 +105,11 @@ def build_module(cfg, dm: SRLDataModule) -> L.LightningModule | FixedRepresentat
     if method == "supervised":
         return MODULES[method](gt_mean=dm.gt_mean.tolist(), gt_std=dm.gt_std.tolist(), **common)
     if method == "autoencoder":
-        return MODULES[method](noise_std=float(cfg.method.noise_std), **common)
+        weighting = bool(cfg.method.get("pixel_weighting", False))
+        module = MODULES[method](noise_std=float(cfg.method.noise_std), pixel_weighting=weighting, **common)
+        if weighting:  # from the training frames only
+            module.set_pixel_weight(pixel_weights(dm.data.frames, dm.train_frames))
+        return module
     if method in BASELINES:  # fixed representations; PCA is fitted on the training frames only
         return FixedRepresentation(method, int(cfg.state_dim), cfg.method.get("resolution")).fit(
             dm.data.frames, dm.train_frames)

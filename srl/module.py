@@ -193,16 +193,26 @@ class SupervisedModule(EncoderModule):
 class AutoencoderModule(EncoderModule):
     """Denoising autoencoder: the same encoder to state_dim, a 5-deconvolution decoder, Gaussian noise."""
 
-    def __init__(self, noise_std: float = 0.1, **kw):
+    def __init__(self, noise_std: float = 0.1, pixel_weighting: bool = False, **kw):
         super().__init__(**kw)
         self.save_hyperparameters()
         self.dae = DenoisingAutoencoder(self.encoder, ConvDecoder(self.hparams.state_dim, self.hparams.image_size),
                                         noise_std)
+        # pixel_weighting: per-pixel weights of the squared error (srl.baselines.pixel_weights, set by the builder
+        # from the training frames; saved in the checkpoint); None: the plain MSE
+        size = int(self.hparams.image_size)
+        self.register_buffer("pixel_weight", torch.ones(3, size, size) if pixel_weighting else None)
+
+    def set_pixel_weight(self, weight) -> None:
+        self.pixel_weight = torch.as_tensor(weight, dtype=torch.float32, device=self.device)
 
     def training_step(self, batch, batch_idx):
         x = self.prepare(batch["frames"])
         _, recon = self.dae(x)
-        loss = F.mse_loss(recon.float(), x.float())
+        if self.pixel_weight is None:
+            loss = F.mse_loss(recon.float(), x.float())
+        else:
+            loss = ((recon.float() - x.float()) * self.pixel_weight).pow(2).mean()
         self.log("train/loss", loss, prog_bar=True, batch_size=len(x))
         return loss
 

@@ -48,3 +48,29 @@ def test_no_reconstruction_figure_for_the_priors(synthetic_dir, tmp_path):
     run(compose_train([f"dataset.dir={synthetic_dir}", "state_dim=2", "debug=fast"], tmp_path))
     assert (tmp_path / "plots" / "neighbours.png").exists()
     assert not (tmp_path / "plots" / "reconstructions.png").exists()
+
+
+def test_pixel_weights_favour_the_pixels_that_change():
+    from srl.baselines import pixel_weights
+
+    frames = np.full((4, 2, 2, 3), 128, np.uint8)
+    frames[:, 0, 0, :] = [[0] * 3, [255] * 3, [0] * 3, [255] * 3]  # one pixel alternates black/white: σ = 0.5
+    frames[3, 1, 1, :] = 0  # a validation frame's change must not count
+    w = pixel_weights(frames, [0, 1, 2], floor=0.02)
+    assert w.shape == (3, 2, 2) and np.mean(w * w) == pytest.approx(1.0)
+    sigma = np.std([0.0, 1.0, 0.0])
+    ratio = (1 / (0 + 0.02)) / (1 / (sigma + 0.02))  # constant pixel vs changing pixel
+    assert w[0, 1, 1] / w[0, 0, 0] == pytest.approx(ratio, rel=1e-5) and w[0, 0, 0] < w[0, 0, 1]
+
+
+def test_autoencoder_pixel_weighting_option(synthetic_dir, tmp_path):
+    from srl.module import AutoencoderModule
+
+    overrides = ["method=autoencoder", "method.pixel_weighting=true", f"dataset.dir={synthetic_dir}", "state_dim=2",
+                 "debug=fast", "evaluate_at_end=false"]
+    run(compose_train(overrides, tmp_path))
+    m = AutoencoderModule.load_from_checkpoint(tmp_path / "checkpoints" / "last.ckpt", map_location="cpu")
+    assert m.pixel_weight is not None and m.pixel_weight.shape == (3, 64, 64)
+    assert float(m.pixel_weight.std()) > 0  # the weights of the training frames, restored from the checkpoint
+    plain = AutoencoderModule(state_dim=2, image_size=64)
+    assert plain.pixel_weight is None
