@@ -49,14 +49,14 @@ def downsample_chunked(frames, resolution: int, index=None, chunk: int = 2048) -
 
 
 def pixel_weights(frames, index, floor: float = 0.02, chunk: int = 2048) -> np.ndarray:
-    """Per-pixel reconstruction weights from the training frames ``frames[index]``: w = 1 / (σ + floor), σ the
-    pixel's standard deviation over the frames (in [0, 1] units), normalised to mean(w²) = 1; shape (C, H, W).
+    """Per-pixel reconstruction weights from the training frames ``frames[index]``: w = σ + floor, σ the pixel's
+    standard deviation over the frames (in [0, 1] units), normalised to mean(w²) = 1; shape (C, H, W).
 
     The autoencoder's option ``method.pixel_weighting`` (#8 §5): a plain MSE on the whole image barely feels a
     small moving object (the mobile robot covers ~0.6 % of the pixels of a constant room), and the
-    reconstruction converges to the empty room.  Standardising the error per pixel, as one standardises
-    features, makes the pixels that change count; ``floor`` (5 grey levels) bounds the weight of pixels that
-    never change.  Images only: no ground truth.
+    reconstruction converges to the empty room.  Weighting each pixel's error by how much that pixel varies
+    over the training images makes the pixels that change count more; ``floor`` (5 grey levels) keeps a
+    weight on the pixels that never change.  Images only: no ground truth.
     """
     idx = np.asarray(index, dtype=np.int64)
     total = total_sq = None
@@ -68,7 +68,7 @@ def pixel_weights(frames, index, floor: float = 0.02, chunk: int = 2048) -> np.n
         raise ValueError("pixel_weights: no training frames")
     mean = total / len(idx)
     std = np.sqrt(np.maximum(total_sq / len(idx) - mean * mean, 0.0))
-    w = 1.0 / (std + float(floor))
+    w = std + float(floor)
     w /= np.sqrt((w * w).mean())
     return np.moveaxis(w, -1, 0).astype(np.float32)  # (H, W, C) -> (C, H, W)
 

@@ -198,7 +198,7 @@ class AutoencoderModule(EncoderModule):
         self.save_hyperparameters()
         self.dae = DenoisingAutoencoder(self.encoder, ConvDecoder(self.hparams.state_dim, self.hparams.image_size),
                                         noise_std)
-        # pixel_weighting: per-pixel weights of the squared error (srl.baselines.pixel_weights, set by the builder
+        # pixel_weighting: per-pixel weights of the error (srl.baselines.pixel_weights, set by the builder
         # from the training frames; saved in the checkpoint); None: the plain MSE
         size = int(self.hparams.image_size)
         self.register_buffer("pixel_weight", torch.ones(3, size, size) if pixel_weighting else None)

@@ -59,8 +59,8 @@ def test_pixel_weights_favour_the_pixels_that_change():
     w = pixel_weights(frames, [0, 1, 2], floor=0.02)
     assert w.shape == (3, 2, 2) and np.mean(w * w) == pytest.approx(1.0)
     sigma = np.std([0.0, 1.0, 0.0])
-    ratio = (1 / (0 + 0.02)) / (1 / (sigma + 0.02))  # constant pixel vs changing pixel
-    assert w[0, 1, 1] / w[0, 0, 0] == pytest.approx(ratio, rel=1e-5) and w[0, 0, 0] < w[0, 0, 1]
+    ratio = (sigma + 0.02) / (0 + 0.02)  # changing pixel vs constant pixel
+    assert w[0, 0, 0] / w[0, 1, 1] == pytest.approx(ratio, rel=1e-5) and w[0, 0, 0] > w[0, 0, 1]
 
 
 def test_autoencoder_pixel_weighting_option(synthetic_dir, tmp_path):
