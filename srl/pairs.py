@@ -30,6 +30,9 @@ __all__ = [
     "action_keys",
     "at_reference",
     "causality_mask",
+    "cross_episode_pairs",
+    "episode_pairs",
+    "frame_episodes",
     "mask_to_pairs",
     "reference_mask",
     "same_action_mask",
@@ -126,6 +129,53 @@ def reference_mask(
     at = at_reference(state_gt, point, tolerance)
     mask = at[:, None] & at[None, :]
     return _upper(_cross_episode(mask, episode, cross_episode_only))
+
+
+def frame_episodes(idx_t: Tensor, idx_t1: Tensor, episode: Tensor, n_frames: int) -> Tensor:
+    """[n_frames] episode id of each distinct frame of a step (−1 for a frame no transition refers to).
+
+    A step's batch carries each distinct frame once; transition b is frames ``idx_t[b]`` → ``idx_t1[b]`` of
+    sequence ``episode[b]``, so both frames get that id.
+    """
+    episode = torch.as_tensor(episode)
+    out = torch.full((int(n_frames),), -1, dtype=episode.dtype, device=episode.device)
+    out[torch.as_tensor(idx_t, device=episode.device)] = episode
+    out[torch.as_tensor(idx_t1, device=episode.device)] = episode
+    return out
+
+
+def cross_episode_pairs(pairs: Tensor, episode: Tensor) -> Tensor:
+    """The rows (i, j) of ``pairs`` [P, 2] whose ``episode[i] != episode[j]`` (pairs across sequences)."""
+    episode = torch.as_tensor(episode, device=pairs.device)
+    if pairs.shape[0] == 0:
+        return pairs
+    return pairs[episode[pairs[:, 0]] != episode[pairs[:, 1]]]
+
+
+def episode_pairs(episode: Tensor, generator: torch.Generator | None = None) -> tuple[Tensor, Tensor]:
+    """Balanced pairs for the episode discriminator: for every frame i with a known episode (≥ 0), one
+    partner j ≠ i, drawn with probability 1/2 from the same sequence and 1/2 from another one (uniformly
+    within that set; when one of the two sets is empty, from the other).
+
+    Returns (pairs [P, 2], same [P] bool: episode_i == episode_j).  Tensor ops only; reproducible with
+    ``generator`` (a CPU generator: the draws are made on the CPU).
+    """
+    ep = torch.as_tensor(episode).cpu()
+    known = ep >= 0
+    same_m = (ep[:, None] == ep[None, :]) & known[:, None] & known[None, :]
+    same_m.fill_diagonal_(False)
+    other_m = (ep[:, None] != ep[None, :]) & known[:, None] & known[None, :]
+    rows = torch.nonzero(known & (same_m.any(1) | other_m.any(1)), as_tuple=False)[:, 0]
+    if rows.numel() == 0:
+        empty = torch.zeros(0, 2, dtype=torch.long)
+        return empty.to(episode.device), torch.zeros(0, dtype=torch.bool, device=episode.device)
+    want_same = torch.rand(len(rows), generator=generator) < 0.5
+    want_same = torch.where(same_m[rows].any(1), want_same, torch.zeros_like(want_same))
+    want_same = torch.where(other_m[rows].any(1), want_same, torch.ones_like(want_same))
+    cand = torch.where(want_same[:, None], same_m[rows], other_m[rows]).float()
+    j = torch.multinomial(cand, 1, generator=generator)[:, 0]
+    pairs = torch.stack([rows, j], 1)
+    return pairs.to(episode.device), (ep[rows] == ep[j]).to(episode.device)
 
 
 def mask_to_pairs(
