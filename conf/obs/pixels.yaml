@@ -1,0 +1,3 @@
+# The frame itself, end to end with stable-baselines3's CNN policy (NatureCNN).
+name: pixels
+policy: CnnPolicy

@@ -1,0 +1,34 @@
+"""``srl-rl``: compose the RL config (Hydra, ``conf/rl.yaml``) and run one RL job (:func:`srl.rl.job.run`).
+
+    srl-rl env=static_button_distractors obs=ground_truth total_steps=100000 seed=0
+    srl-rl obs=learned run=outputs/train/static_button_distractors/priors/<time>
+"""
+
+from __future__ import annotations
+
+import sys
+
+import hydra
+from omegaconf import DictConfig
+
+from srl.build import CONF_DIR
+from srl.rl.job import RLConfigError, run
+
+
+@hydra.main(config_path=CONF_DIR, config_name="rl", version_base="1.3")
+def main(cfg: DictConfig) -> float:
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    try:
+        out = run(cfg)
+    except RLConfigError as exc:
+        if HydraConfig.get().mode == RunMode.MULTIRUN:
+            raise
+        print(f"srl-rl: error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    return float(out["success_rate"])
+
+
+if __name__ == "__main__":
+    main()

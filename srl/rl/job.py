@@ -1,0 +1,131 @@
+"""One RL job (``run(cfg)``): PPO (stable-baselines3) on a scene task with one observation type, then the
+fixed evaluation; writes into the run folder (``cfg.run_dir``):
+
+- ``rl.json``: ``status``, the evaluation (``success_rate``, ``mean_return``, ``std_return``,
+  ``touched_any_rate``, per-episode values), ``curve`` (the same evaluation every ``eval.every_steps``
+  steps during training, when set; PPO's learning rate is constant, so a point at ``n`` steps is what a run
+  with ``total_steps=n`` would report), the budget (``total_steps`` asked, ``steps_done``), the env,
+  obs and PPO settings, ``train_wall_s``, ``wall_time_s`` and ``steps_per_s``; on failure ``status: failed``
+  and ``error``;
+- ``logs/progress.csv`` and ``logs/events.out.tfevents.*``: the return curve (``rollout/ep_rew_mean``,
+  ``rollout/success_rate``) and PPO's losses, per update;
+- ``model.zip`` (the policy) and ``vecnormalize.pkl`` (observation statistics, when normalised).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from srl.rl.envs import OBS_TYPES, make_vec_env
+from srl.rl.evaluation import evaluate_policy
+
+
+class RLConfigError(ValueError):
+    """A bad value in the RL config; the message starts with the key."""
+
+
+def build_spec(cfg: DictConfig) -> tuple[dict, dict | None]:
+    """The env spec of :mod:`srl.rl.envs` from the config, and the run folder's info (obs=learned)."""
+    from srl.rl.encoders import RunError, run_info
+
+    obs = str(cfg.obs.name)
+    if obs not in OBS_TYPES:
+        raise RLConfigError(f"obs: unknown observation {obs!r}; expected one of {', '.join(OBS_TYPES)}")
+    if int(cfg.total_steps) < 1:
+        raise RLConfigError(f"total_steps: must be >= 1, got {cfg.total_steps}")
+    if int(cfg.n_envs) < 1:
+        raise RLConfigError(f"n_envs: must be >= 1, got {cfg.n_envs}")
+    spec = {"scene": str(cfg.env.scene), "image_size": int(cfg.env.image_size), "max_steps": int(cfg.env.max_steps),
+            "success": str(cfg.env.success), "obs": obs, "state_dim": int(cfg.env.state_dim),
+            "threads": int(cfg.env_threads)}
+    info = None
+    if obs == "learned":
+        if not cfg.run:
+            raise RLConfigError("run: obs=learned needs run=<srl-train run folder>")
+        path = Path(str(cfg.run)).expanduser().resolve()
+        try:
+            info = run_info(path)
+        except RunError as exc:
+            raise RLConfigError(str(exc)) from None
+        if info["scene"] != spec["scene"]:
+            raise RLConfigError(f"run={path}: its encoder was trained on scene {info['scene']!r}, "
+                                f"env={cfg.env.name} is scene {spec['scene']!r}")
+        spec.update(run=str(path), image_size=info["image_size"])  # the encoder's input size
+    elif cfg.run:
+        raise RLConfigError(f"run: only obs=learned reads a run folder (obs={obs})")
+    if obs == "random":
+        spec["random"] = {"backbone": str(cfg.obs.backbone), "state_dim": int(cfg.obs.state_dim or cfg.env.state_dim),
+                          "seed": int(cfg.obs.encoder_seed if cfg.obs.encoder_seed is not None else cfg.seed)}
+    return spec, info
+
+
+def run(cfg: DictConfig) -> dict:
+    """One RL job; returns what it wrote to ``rl.json``."""
+    t0 = time.time()
+    run_dir = Path(str(cfg.run_dir))
+    venv = None
+    try:
+        spec, info = build_spec(cfg)
+        import torch
+        from stable_baselines3 import PPO
+        from stable_baselines3.common.logger import configure
+        from stable_baselines3.common.utils import set_random_seed
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        from srl.rl.callbacks import EvalCurve, ProgressBar
+
+        run_dir.mkdir(parents=True, exist_ok=True)
+        torch.set_num_threads(int(cfg.threads))
+        set_random_seed(int(cfg.seed))
+        venv = make_vec_env(spec, int(cfg.n_envs), seed=1000 * int(cfg.seed), kind=str(cfg.vec_env))
+        normalize = None
+        if bool(cfg.normalize_obs) and spec["obs"] != "pixels":
+            venv = normalize = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0)
+        ppo = OmegaConf.to_container(cfg.ppo, resolve=True)
+        model = PPO(str(cfg.obs.policy), venv, seed=int(cfg.seed), verbose=0, device="cpu", **ppo)
+        model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
+        def evaluate(m):
+            return evaluate_policy(m, spec, int(cfg.eval.episodes), int(cfg.eval.seed), normalize=normalize,
+                                   deterministic=bool(cfg.eval.deterministic))
+
+        curve = EvalCurve(evaluate, int(cfg.eval.every_steps or 0))
+        callbacks = [curve] + ([ProgressBar()] if cfg.progress_bar else [])
+        t1 = time.time()
+        model.learn(total_timesteps=int(cfg.total_steps), callback=callbacks)
+        train_wall = time.time() - t1 - curve.wall
+        model.save(str(run_dir / "model.zip"))
+        if normalize is not None:
+            normalize.training = False
+            normalize.save(str(run_dir / "vecnormalize.pkl"))
+        venv.close()
+        venv = None
+        ev = evaluate(model)
+        out = {"status": "ok", "success_rate": ev["success_rate"], "mean_return": ev["mean_return"],
+               "std_return": ev["std_return"], "touched_any_rate": ev["touched_any_rate"], "eval": ev,
+               "curve": curve.points,
+               "budget": {"total_steps": int(cfg.total_steps), "steps_done": int(model.num_timesteps)},
+               "env": {"name": str(cfg.env.name), **{k: v for k, v in spec.items() if k not in ("obs", "random")}},
+               "obs": {"name": spec["obs"], "policy": str(cfg.obs.policy), "run": info, "random": spec.get("random")},
+               "seed": int(cfg.seed), "n_envs": int(cfg.n_envs), "vec_env": str(cfg.vec_env), "ppo": ppo,
+               "normalize_obs": normalize is not None, "train_wall_s": round(train_wall, 2),
+               "steps_per_s": round(model.num_timesteps / max(train_wall, 1e-9), 1),
+               "wall_time_s": round(time.time() - t0, 2)}
+        (run_dir / "rl.json").write_text(json.dumps(out, indent=2))
+        print(f"[srl-rl] {spec['obs']} on {cfg.env.name}: success rate {out['success_rate']:.2f}, mean return "
+              f"{out['mean_return']:.2f} over {ev['episodes']} evaluation episodes after {model.num_timesteps} "
+              f"steps ({out['steps_per_s']:.0f} steps/s); run folder {run_dir}")
+        return out
+    except BaseException as exc:
+        if not isinstance(exc, RLConfigError):
+            run_dir.mkdir(parents=True, exist_ok=True)
+            (run_dir / "rl.json").write_text(json.dumps(
+                {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
+                 "wall_time_s": round(time.time() - t0, 2)}, indent=2))
+        raise
+    finally:
+        if venv is not None:
+            venv.close()

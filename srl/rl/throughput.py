@@ -1,0 +1,66 @@
+"""Environment steps/s with the frozen encoder in the loop vs the bare scene (rendering) steps/s.
+
+    python -m srl.rl.throughput [--env static_button_distractors] [--run RUN_FOLDER] [--steps 200] [--rounds 5]
+
+One process, one torch thread, random actions. The two variants alternate in ``--rounds`` blocks of
+``--steps`` steps (so that load from other processes hits both alike); the medians and their ratio are
+printed as one JSON line. Without ``--run`` the encoder is a random small CNN (the same architecture and cost
+as the default learned encoders). An entry point: nothing imports it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+
+def _rate(env, steps: int, rng) -> float:
+    env.reset(seed=int(rng.integers(1 << 30)))
+    n = env.action_space.n if hasattr(env.action_space, "n") else None
+    t = time.perf_counter()
+    for _ in range(steps):
+        env.step(int(rng.integers(n)) if n else env.action_space.sample())
+    return steps / (time.perf_counter() - t)
+
+
+def measure(scene: str, run: str | None, steps: int, rounds: int, image_size: int = 64, seed: int = 100) -> dict:
+    import torch
+
+    from sim.scenes import make_env
+    from srl.rl.encoders import load_learned, random_encoder
+    from srl.rl.observations import EncoderObservation
+
+    torch.set_num_threads(1)
+    bare = make_env(scene, image_size=image_size)
+    encoder = load_learned(run) if run else random_encoder("cnn", bare.state_dim, image_size, seed)
+    wrapped = EncoderObservation(make_env(scene, image_size=image_size), encoder)
+    rng = np.random.default_rng(seed)
+    _rate(bare, 10, rng), _rate(wrapped, 10, rng)  # warm-up
+    a, b = [], []
+    for _ in range(rounds):
+        a.append(_rate(bare, steps, rng))
+        b.append(_rate(wrapped, steps, rng))
+    bare.close(), wrapped.close()
+    ratios = [y / x for x, y in zip(a, b, strict=True)]
+    return {"scene": scene, "encoder": run or "random cnn", "image_size": image_size, "steps": steps,
+            "rounds": rounds, "bare_steps_per_s": float(np.median(a)), "encoder_steps_per_s": float(np.median(b)),
+            "ratio_median": float(np.median(ratios)), "ratios": [round(r, 3) for r in ratios]}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m srl.rl.throughput", description=__doc__.split("\n\n")[0])
+    p.add_argument("--env", default="static_button_distractors", help="scene name (sim.scenes.SCENES)")
+    p.add_argument("--run", default=None, help="srl-train run folder whose encoder to use (default: random CNN)")
+    p.add_argument("--steps", type=int, default=200)
+    p.add_argument("--rounds", type=int, default=5)
+    p.add_argument("--image-size", type=int, default=64)
+    args = p.parse_args(argv)
+    print(json.dumps(measure(args.env, args.run, args.steps, args.rounds, args.image_size)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,100 @@
+"""The RL task wrapper and observations on the real scenes (in process, fast): time limit, success flags,
+ground-truth and encoder observations, the encoders of run folders."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from sim.scenes import make_env as make_scene
+from srl.rl.encoders import fuse_conv_bn, random_encoder
+from srl.rl.envs import make_env
+from srl.rl.task import SceneTask
+
+
+def _toward_button(env, state):
+    """The discrete action whose vector points most directly at the press point (the hand's goal)."""
+    goal = np.array(env.unwrapped.reference_points["button"]["point"])
+    steps = np.clip(np.round((goal - state) / 0.05), -1, 1)
+    if not steps.any():
+        steps = np.array([0.0, 0.0, -1.0])  # at the goal: press down, the hand stays
+    return int(np.argmin(np.abs(env.unwrapped.action_table / 0.05 - steps).sum(axis=1)))
+
+
+def test_reaching_the_button_is_a_success_and_the_episode_is_truncated_at_max_steps():
+    env = make_env({"scene": "static_button_distractors", "image_size": 64, "max_steps": 14,
+                    "success": "end", "obs": "ground_truth", "state_dim": 3})
+    obs, info = env.reset(seed=101)
+    assert obs.shape == (3,) and np.allclose(obs, info["state"])
+    rewards, truncated, t = [], False, 0
+    while not truncated:
+        obs, r, terminated, truncated, info = env.step(_toward_button(env, obs))
+        rewards.append(r)
+        t += 1
+        assert not terminated
+        assert ("is_success" in info) == truncated
+    assert t == 14
+    assert rewards[-1] == 1.0 and info["is_success"] and info["touched_end"] and info["touched_any"]
+    env.close()
+
+
+def test_moving_away_is_no_success_and_success_any_counts_one_touch():
+    env = SceneTask(make_scene("static_button_distractors", image_size=64), "static_button_distractors", 14, "any")
+    _, info = env.reset(seed=101)
+    for _ in range(12):
+        _, _, _, _, info = env.step(_toward_button(env, info["state"]))
+    up = int(np.argmin(np.abs(env.unwrapped.action_table - [0, 0, 0.05]).sum(axis=1)))
+    for _ in range(2):
+        _, r, _, truncated, info = env.step(up)
+    assert truncated and r != 1.0
+    assert info["touched_any"] and not info["touched_end"] and info["is_success"]  # success: any
+    env.close()
+
+
+def test_mobile_robot_corner_task():
+    env = SceneTask(make_scene("mobile_robot", image_size=64), "mobile_robot", 5, "end")
+    env.reset(seed=100, options={"start": [-0.3, 0.3]})
+    up_left = 3 + 8  # direction 135 deg, the long step
+    for _ in range(5):
+        _, r, _, truncated, info = env.step(up_left)
+    assert truncated and r == 10.0 and info["is_success"]
+    env.close()
+
+
+def test_unknown_success_mode_and_scene_are_refused():
+    scene = make_scene("mobile_robot", image_size=64)
+    with pytest.raises(ValueError, match="env.success"):
+        SceneTask(scene, "mobile_robot", 5, "sometimes")
+    with pytest.raises(ValueError, match="env.scene"):
+        SceneTask(scene, "nowhere", 5)
+    scene.close()
+
+
+def test_encoder_observation_is_the_encoders_state_of_the_frame():
+    spec = {"scene": "static_button_distractors", "image_size": 64, "max_steps": 5, "obs": "random",
+            "state_dim": 3, "random": {"backbone": "cnn", "state_dim": 4, "seed": 7}}
+    env = make_env(spec)
+    obs, _ = env.reset(seed=100)
+    assert obs.shape == (4,) and obs.dtype == np.float32
+    frame = env.unwrapped.render_frame()
+    with torch.no_grad():
+        want = random_encoder("cnn", 4, 64, seed=7).encode(torch.from_numpy(frame)[None])[0].numpy()
+    assert np.allclose(obs, want, atol=1e-5)
+    env.close()
+
+
+def test_fusing_batchnorm_keeps_the_function():
+    from srl.module import EncoderModule
+
+    torch.manual_seed(0)
+    m = EncoderModule(backbone="cnn", state_dim=3).eval()
+    for bn in [x for x in m.modules() if isinstance(x, torch.nn.BatchNorm2d)]:  # non-trivial statistics
+        bn.running_mean.uniform_(-1, 1), bn.running_var.uniform_(0.5, 2), bn.weight.data.uniform_(0.5, 2)
+    x = torch.randint(0, 256, (2, 64, 64, 3), dtype=torch.uint8)
+    with torch.no_grad():
+        before = m.encode(x)
+        assert fuse_conv_bn(m) == 5
+        after = m.encode(x)
+    assert not any(isinstance(x, torch.nn.BatchNorm2d) for x in m.modules())
+    assert torch.allclose(before, after, atol=1e-4)
