@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-ENTRY_POINTS = {"srl.train", "srl.evaluate", "sim.generate"}
+ENTRY_POINTS = {"srl.train", "srl.evaluate", "sim.generate", "srl.rl.cli", "srl.rl.throughput"}
 GROUND_FLOOR = ["srl/priors.py", "srl/pairs.py", "srl/metrics.py", "srl/models.py", "sim/format.py"]
 
 
