@@ -30,6 +30,7 @@ eval:                  # the fixed evaluation: the same start states for every r
   seed: 1000000        # episode i starts from reset(seed=eval.seed + i)
   deterministic: true
   every_steps: 0       # > 0: also evaluate every so many steps during training (rl.json "curve")
+column: null           # table column recorded in rl.json (null: the obs type, or the run's method for obs=learned)
 run_dir: ${hydra:runtime.output_dir}
 
 hydra:

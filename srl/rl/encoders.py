@@ -63,7 +63,8 @@ def run_info(run_dir: Path) -> dict:
         raise RunError(f"run={run_dir}: a method=ground_truth run has no encoder; use obs=ground_truth")
     if method != "untrained" and not list((run_dir / "checkpoints").glob("*.ckpt")):
         raise RunError(f"run={run_dir}: no checkpoint in {run_dir / 'checkpoints'} (unfinished run?)")
-    return {"method": method, "scene": str(cfg.dataset.scene), "dataset": str(cfg.dataset.name),
+    priors = str(cfg.priors.name) if method == "priors" and "priors" in cfg else None
+    return {"method": method, "priors": priors, "scene": str(cfg.dataset.scene), "dataset": str(cfg.dataset.name),
             "image_size": int(cfg.image_size), "state_dim": int(cfg.state_dim), "seed": int(cfg.seed)}
 
 

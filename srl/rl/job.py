@@ -1,9 +1,9 @@
 """One RL job (``run(cfg)``): PPO (stable-baselines3) on a scene task with one observation type, then the
 fixed evaluation; writes into the run folder (``cfg.run_dir``):
 
-- ``rl.json``: ``status``, the evaluation (``success_rate``, ``mean_return``, ``std_return``,
-  ``touched_any_rate``, per-episode values), ``curve`` (the same evaluation every ``eval.every_steps``
-  steps during training, when set; PPO's learning rate is constant, so a point at ``n`` steps is what a run
+- ``rl.json``: ``status``, ``column`` (its table column, :func:`column_name`), the evaluation
+  (``success_rate``, ``mean_return``, ``std_return``, ``touched_any_rate``, per-episode values), ``curve``
+  (the same evaluation every ``eval.every_steps`` steps during training, when set; PPO's learning rate is constant, so a point at ``n`` steps is what a run
   with ``total_steps=n`` would report), the budget (``total_steps`` asked, ``steps_done``), the env,
   obs and PPO settings, ``train_wall_s``, ``wall_time_s`` and ``steps_per_s``; on failure ``status: failed``
   and ``error``;
@@ -63,6 +63,21 @@ def build_spec(cfg: DictConfig) -> tuple[dict, dict | None]:
     return spec, info
 
 
+PRIORS_COLUMN = {"five": "priors5", "four": "priors4"}
+
+
+def column_name(cfg: DictConfig, info: dict | None) -> str:
+    """The table column of a job: ``cfg.column`` if set, else the obs type, or for obs=learned the run's method
+    (``priors5``/``priors4`` for the five/four priors, ``priors_<name>`` for other prior sets)."""
+    if cfg.get("column"):
+        return str(cfg.column)
+    if info is None:
+        return str(cfg.obs.name)
+    if info["method"] == "priors":
+        return PRIORS_COLUMN.get(info["priors"], f"priors_{info['priors']}")
+    return info["method"]
+
+
 def run(cfg: DictConfig) -> dict:
     """One RL job; returns what it wrote to ``rl.json``."""
     t0 = time.time()
@@ -104,7 +119,8 @@ def run(cfg: DictConfig) -> dict:
         venv.close()
         venv = None
         ev = evaluate(model)
-        out = {"status": "ok", "success_rate": ev["success_rate"], "mean_return": ev["mean_return"],
+        out = {"status": "ok", "column": column_name(cfg, info), "success_rate": ev["success_rate"],
+               "mean_return": ev["mean_return"],
                "std_return": ev["std_return"], "touched_any_rate": ev["touched_any_rate"], "eval": ev,
                "curve": curve.points,
                "budget": {"total_steps": int(cfg.total_steps), "steps_done": int(model.num_timesteps)},

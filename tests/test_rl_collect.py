@@ -1,0 +1,45 @@
+"""The RL collector: rl.json files -> the long CSV (column, seed, split, metric, value) and a mean ± std table."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from sweeps.collect_rl import collect, main
+
+
+def _job(folder, name, column, seed, success, ret, status="ok"):
+    d = folder / name
+    d.mkdir(parents=True)
+    rl = {"status": status, "column": column, "seed": seed, "success_rate": success, "mean_return": ret,
+          "obs": {"name": column}} if status == "ok" else {"status": "failed", "error": "RuntimeError: boom"}
+    (d / "rl.json").write_text(json.dumps(rl))
+
+
+def test_collect_long_format_and_table(tmp_path, capsys):
+    _job(tmp_path, "a", "ground_truth", 0, 1.0, 80.0)
+    _job(tmp_path, "b", "ground_truth", 1, 0.8, 70.0)
+    _job(tmp_path, "c/d", "random", 0, 0.0, -20.0)
+    _job(tmp_path, "e", "pixels", 0, 0, 0, status="failed")
+    rows, failed = collect(tmp_path)
+    assert len(rows) == 6 and len(failed) == 1 and "boom" in failed[0]
+    assert {r["split"] for r in rows} == {"eval"} and {r["metric"] for r in rows} == {"success_rate", "mean_return"}
+    assert main([str(tmp_path)]) == 1  # a failed job
+    with open(tmp_path / "rl-results.csv") as f:
+        got = list(csv.DictReader(f))
+    assert list(got[0]) == ["column", "seed", "split", "metric", "value"]
+    gt = [float(r["value"]) for r in got if r["column"] == "ground_truth" and r["metric"] == "success_rate"]
+    assert gt == [1.0, 0.8]
+    md = (tmp_path / "rl-results.md").read_text()
+    line = next(x for x in md.splitlines() if x.startswith("| ground_truth"))
+    assert "0.9 ± 0.14" in line and line.endswith("| 2 |")  # mean, sample std of (1.0, 0.8)
+    assert "| random | 0 | -20 | 1 |" in md
+    assert "ground_truth" in capsys.readouterr().out
+
+
+def test_missing_folder_is_refused(tmp_path):
+    with pytest.raises(SystemExit) as e:
+        main([str(tmp_path / "nowhere")])
+    assert e.value.code == 2
