@@ -7,12 +7,16 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import hydra
 from omegaconf import DictConfig
 
-from srl.build import CONF_DIR
 from srl.rl.job import RLConfigError, run
+
+# absolute, so that the console script finds the configs from any working directory (srl.build.CONF_DIR, without
+# importing Lightning: a refused config answers at once)
+CONF_DIR = str(Path(__file__).resolve().parents[2] / "conf")
 
 
 @hydra.main(config_path=CONF_DIR, config_name="rl", version_base="1.3")
