@@ -40,6 +40,7 @@ def _check(out: Path, obs: str) -> dict:
     assert 0.0 <= rl["success_rate"] <= 1.0 and rl["success_rate"] == np.mean(ev["success"])
     assert all(-8 <= r <= 8 for r in ev["returns"])  # 8 frames of reward in [-1, 1]
     assert [p["steps"] for p in rl["curve"]] == [64, 128]
+    assert rl["curve"][-1]["mean_return"] == rl["mean_return"]  # the last point is the final policy's evaluation
     header = (out / "logs" / "progress.csv").read_text().splitlines()[0]
     assert "rollout/ep_rew_mean" in header and "rollout/success_rate" in header
     assert list((out / "logs").glob("events.out.tfevents.*"))

@@ -4,9 +4,9 @@ fixed evaluation; writes into the run folder (``cfg.run_dir``):
 - ``rl.json``: ``status``, ``column`` (its table column, :func:`column_name`), the evaluation
   (``success_rate``, ``mean_return``, ``std_return``, ``touched_any_rate``, per-episode values),
   ``curve`` (the same evaluation every ``eval.every_steps`` steps during training, when set; PPO's
-  learning rate is constant, so a point at ``n`` steps is what a run with ``total_steps=n`` would
-  report), the budget (``total_steps`` asked, ``steps_done``), the env, obs and PPO settings,
-  ``train_wall_s``, ``wall_time_s`` and ``steps_per_s``; on failure ``status: failed`` and ``error``;
+  learning rate is constant, so a point at ``n`` steps, taken after the update on those steps, is what a
+  run with ``total_steps=n`` reports), the budget (``total_steps`` asked, ``steps_done``), the env, obs and PPO
+  settings, ``train_wall_s``, ``wall_time_s`` and ``steps_per_s``; on failure ``status: failed`` and ``error``;
 - ``logs/progress.csv`` and ``logs/events.out.tfevents.*``: the return curve (``rollout/ep_rew_mean``,
   ``rollout/success_rate``) and PPO's losses, per update;
 - ``model.zip`` (the policy) and ``vecnormalize.pkl`` (observation statistics, when normalised).
@@ -118,7 +118,8 @@ def run(cfg: DictConfig) -> dict:
             normalize.save(str(run_dir / "vecnormalize.pkl"))
         venv.close()
         venv = None
-        ev = evaluate(model)
+        # the curve's evaluation at the end of training is the final one (same policy, statistics and seeds)
+        ev = curve.last[1] if curve.last and curve.last[0] == model.num_timesteps else evaluate(model)
         out = {"status": "ok", "column": column_name(cfg, info), "success_rate": ev["success_rate"],
                "mean_return": ev["mean_return"],
                "std_return": ev["std_return"], "touched_any_rate": ev["touched_any_rate"], "eval": ev,
