@@ -1,0 +1,38 @@
+"""``srl-rl``: compose the RL config (Hydra, ``conf/rl.yaml``) and run one RL job (:func:`srl.rl.job.run`).
+
+    srl-rl env=static_button_distractors obs=ground_truth total_steps=100000 seed=0
+    srl-rl obs=learned run=outputs/train/static_button_distractors/priors/<time>
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import hydra
+from omegaconf import DictConfig
+
+from srl.rl.job import RLConfigError, run
+
+# absolute, so that the console script finds the configs from any working directory (srl.build.CONF_DIR, without
+# importing Lightning: a refused config answers at once)
+CONF_DIR = str(Path(__file__).resolve().parents[2] / "conf")
+
+
+@hydra.main(config_path=CONF_DIR, config_name="rl", version_base="1.3")
+def main(cfg: DictConfig) -> float:
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    try:
+        out = run(cfg)
+    except RLConfigError as exc:
+        if HydraConfig.get().mode == RunMode.MULTIRUN:
+            raise
+        print(f"srl-rl: error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    return float(out["success_rate"])
+
+
+if __name__ == "__main__":
+    main()
