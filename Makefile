@@ -7,7 +7,8 @@ T      ?= 2
 PROFILE ?= cpu
 SEEDS  ?= 0,1,2
 
-.PHONY: install run test test-slow lint bench-sim bench bench-metrics bench-models table smoke clean
+.PHONY: install run test test-slow lint bench-sim bench bench-metrics bench-models bench-loop bench-cache bench-growth \
+	bench-sweep bench-gpu table smoke clean
 
 install: $(STAMP)
 
@@ -42,7 +43,30 @@ bench-metrics: $(STAMP)
 bench-models: $(STAMP)
 	$(BIN)/python bench/bench_models.py
 
-bench: bench-sim bench-metrics bench-models
+# Loop benchmarks (docs/benchmarks.md); they read the 64 px static_button_distractors dataset under $(DATA_ROOT).
+DATA_ROOT ?= data
+BENCH_DATA := $(DATA_ROOT)/static_button_distractors-64px
+
+$(BENCH_DATA): $(STAMP)
+	$(BIN)/python -m sim.generate dataset=static_button_distractors image_size=64 data_root=$(DATA_ROOT)
+
+bench-loop: $(STAMP) $(BENCH_DATA)
+	PYTHONPATH=. $(BIN)/python bench/bench_loop.py --data $(BENCH_DATA)
+
+bench-cache: $(STAMP) $(BENCH_DATA)
+	PYTHONPATH=. $(BIN)/python bench/bench_cache.py --data $(BENCH_DATA)
+
+bench-growth: $(STAMP) $(BENCH_DATA)
+	PYTHONPATH=. $(BIN)/python bench/bench_growth.py --data $(BENCH_DATA)
+
+bench-sweep: $(STAMP) $(BENCH_DATA)
+	PYTHONPATH=. $(BIN)/python bench/bench_sweep.py --data-root $(DATA_ROOT)
+
+# On a CUDA machine (stops with a one-line message without CUDA); generates the 224 px dataset when missing.
+bench-gpu: $(STAMP) $(BENCH_DATA)
+	PYTHONPATH=. $(BIN)/python bench/bench_gpu.py --data $(BENCH_DATA) --paper-data $(DATA_ROOT)/static_button_distractors-224px
+
+bench: bench-sim bench-metrics bench-models bench-loop bench-cache bench-growth
 
 # Regenerate a paper table: make table T=3 PROFILE=cpu SEEDS=0,1,2
 table: $(STAMP)

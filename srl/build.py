@@ -90,6 +90,8 @@ def build_module(cfg, dm: SRLDataModule) -> L.LightningModule:
                   pretrained=pretrained, hidden=int(cfg.backbone.hidden), normalize=cfg.backbone.normalize,
                   image_size=int(cfg.image_size), lr=float(cfg.lr), lr_decay=float(cfg.lr_decay),
                   weight_decay=float(cfg.weight_decay), channels_last=bool(cfg.channels_last),
+                  frozen_cache=str(cfg.backbone.get("frozen_cache", "off")),
+                  frozen_cache_mb=float(cfg.backbone.get("frozen_cache_mb", 1024)),
                   encoder_kwargs={"pool_size": int(cfg.backbone.pool_size)} if cfg.backbone.get("pool_size") else None)
     if method == "priors":
         ref = dm.reference

@@ -36,6 +36,8 @@ def check_config(cfg, dataset_dir: Path | None = None) -> None:
     if not 0 <= int(cfg.backbone.freeze) <= depth:
         fail("backbone.freeze", f"{cfg.backbone.freeze} is outside 0..{depth} for {name} "
              f"({'conv1, bn1, relu, maxpool, layer1..layer4' if name == 'resnet18' else 'its 5 conv blocks'})")
+    if cfg.backbone.get("frozen_cache", "off") not in ("auto", "on", "off"):
+        fail("backbone.frozen_cache", f"expected auto, on or off, got {cfg.backbone.frozen_cache!r}")
     if int(cfg.image_size) < 32 or int(cfg.image_size) % 32:
         fail("image_size", f"must be a multiple of 32 (>= 32) for the encoders/decoder, got {cfg.image_size}")
     for key in ("batch_size", "epochs"):

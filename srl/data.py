@@ -5,7 +5,8 @@ The DataModule splits episodes into train/validation (the last ones are held out
 - for the priors: batches of *transitions* (frame t, frame t+1 of the same sequence) drawn by
   :class:`srl.sampler.GroupedBatchSampler`, so that every enabled prior has pairs in every step.  Each
   batch carries the *distinct* frames once (``frames``) and the positions of t and t+1 in it
-  (``idx_t``, ``idx_t1``), so the encoder sees each frame of a step once;
+  (``idx_t``, ``idx_t1``), so the encoder sees each frame of a step once, and their dataset indices
+  (``frame_ids``, what the frozen-prefix cache is indexed by);
 - for the baselines (supervised, autoencoder): shuffled batches of frames;
 - for validation/evaluation: all frames of the chosen episodes, in order.
 
@@ -79,6 +80,7 @@ class TransitionBatches(Dataset):
         a = self.a
         return {
             "frames": torch.from_numpy(np.ascontiguousarray(self.frames[ids])),
+            "frame_ids": torch.from_numpy(ids.astype(np.int64)),  # dataset indices of ``frames`` (feature cache)
             "frame_state": torch.from_numpy(a["state"][ids]),
             "idx_t": torch.from_numpy(inv[:b].astype(np.int64)),
             "idx_t1": torch.from_numpy(inv[b:].astype(np.int64)),

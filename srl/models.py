@@ -109,6 +109,16 @@ class _FreezableEncoder(nn.Module):
     def trainable_parameter_names(self) -> list[str]:
         return [n for n, p in self.named_parameters() if p.requires_grad]
 
+    # ``forward(x) == trainable_rest(frozen_prefix(x))``: the frozen prefix has no trainable parameter and
+    # its BatchNorms stay in eval mode, so its output is a fixed function of the input (srl.feature_cache).
+    def frozen_prefix(self, x: Tensor) -> Tensor:
+        for m in self._frozen_modules():
+            x = m(x)
+        return x
+
+    def trainable_rest(self, h: Tensor) -> Tensor:  # pragma: no cover - overridden
+        raise NotImplementedError
+
 
 # ----------------------------------------------------------------------------------------------
 # ResNet18 weights
@@ -236,6 +246,12 @@ class ResNetEncoder(_FreezableEncoder):
     def forward(self, x: Tensor) -> Tensor:
         return self.head(self.backbone(x))
 
+    def trainable_rest(self, h: Tensor) -> Tensor:
+        """The layers after the frozen prefix (torchvision's forward from child ``freeze`` on), then the head."""
+        for name in RESNET_CHILDREN[self.freeze:]:
+            h = getattr(self.backbone, name)(h)
+        return self.head(torch.flatten(self.backbone.avgpool(h), 1))
+
 
 class CNNEncoder(_FreezableEncoder):
     """Small CNN for CPU work: 5 blocks (conv3x3, BN, ReLU), pool, FC ``hidden``, ReLU, FC.
@@ -300,6 +316,9 @@ class CNNEncoder(_FreezableEncoder):
 
     def forward(self, x: Tensor) -> Tensor:
         return self.head(self.features(x))
+
+    def trainable_rest(self, h: Tensor) -> Tensor:
+        return self.head(torch.flatten(self.pool(self.blocks[self.freeze:](h)), 1))
 
 
 # ----------------------------------------------------------------------------------------------

@@ -5,3 +5,11 @@ freeze: 3
 pretrained: false      # true: ImageNet weights from torchvision (needs the file or a network); or a local .pth path
 hidden: 512
 normalize: imagenet    # input normalisation: imagenet (per-channel mean/std) | simple (x/255 - 0.5)
+# Speed settings (docs/benchmarks.md, bench/bench_loop.py): fp32 + channels_last is the fastest correct mode on CPU
+# at 64 px; the paper profile (conf/profile/paper.yaml) sets bf16-mixed (for a GPU).
+precision: 32-true
+channels_last: true
+# frozen-prefix cache (srl/feature_cache.py): with freeze >= 5 (through layer1) "auto" computes the frozen layers'
+# output once per frame and trains the rest from it (same results); on | off force it.
+frozen_cache: auto
+frozen_cache_mb: 1024  # memory budget; over it, training runs through the frozen layers (a message says so)

@@ -1,0 +1,99 @@
+"""Frozen-prefix cache: the output of an encoder's frozen layers, computed once per frame of a dataset.
+
+An encoder's frozen prefix (``backbone.freeze`` leading ResNet children or CNN blocks; see
+:meth:`srl.models._FreezableEncoder.frozen_prefix`) has no trainable parameter and its BatchNorms stay in
+eval mode, so for a *clean* input frame its output never changes during training. With a deep prefix
+(ResNet18 frozen through layer2 or layer3) that output is most of the forward cost, and the backward
+pass never enters it: computing it once per frame and training the rest from the cache gives the same
+losses and weights (up to float rounding) at a fraction of the step time.
+
+Not correct when the encoder input is not a fixed function of the frame (the denoising autoencoder adds
+noise to it): the module decides (``srl.module.EncoderModule.cache_allowed``).
+
+``decide(...)`` says whether to build one (``mode``: "auto" | "on" | "off", a memory budget), and
+:class:`FrozenPrefixCache` holds it: one tensor ``[N_frames, C, H, W]`` in the prefix's output dtype (bf16 under
+bf16 autocast) indexed by the dataset's frame index. Pure PyTorch (no Lightning).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+__all__ = ["AUTO_MIN_FREEZE", "CACHE_MODES", "FrozenPrefixCache", "decide", "prefix_output"]
+
+CACHE_MODES = ("auto", "on", "off")
+#: ``mode=auto`` builds the cache from this freeze depth on: ResNet18 frozen through layer1 (5 of
+#: conv1, bn1, relu, maxpool, layer1..4; docs/benchmarks.md has the freeze-depth sweep). The small CNN's
+#: blocks are cheap and its prefix maps large: never automatic.
+AUTO_MIN_FREEZE = {"ResNetEncoder": 5}
+
+
+def prefix_output(encoder: nn.Module, example: Tensor) -> Tensor:
+    """The frozen prefix's output for one prepared (float, NCHW) input batch, without autograd."""
+    with torch.no_grad():
+        return encoder.frozen_prefix(example)
+
+
+def decide(encoder: nn.Module, mode: str, n_frames: int, bytes_per_frame: int, budget_mb: float) -> tuple[bool, str]:
+    """Whether to cache the frozen prefix, and why (one line for the log)."""
+    if mode not in CACHE_MODES:
+        raise ValueError(f"backbone.frozen_cache: expected one of {', '.join(CACHE_MODES)}, got {mode!r}")
+    freeze = int(getattr(encoder, "freeze", 0))
+    kind = type(encoder).__name__
+    if mode == "off":
+        return False, "off (backbone.frozen_cache=off)"
+    if freeze == 0 or not hasattr(encoder, "trainable_rest"):
+        return False, "off (nothing frozen)"
+    if mode == "auto" and freeze < AUTO_MIN_FREEZE.get(kind, 10**9):
+        return False, (f"off (auto: {kind} freeze={freeze} is below the depth where caching pays, "
+                       f"{AUTO_MIN_FREEZE.get(kind, 'never automatic')}; backbone.frozen_cache=on forces it)")
+    need_mb = n_frames * bytes_per_frame / 2**20
+    if need_mb > budget_mb:
+        return False, (f"off: the frozen-prefix outputs of {n_frames} frames need {need_mb:.0f} MB, over "
+                       f"backbone.frozen_cache_mb={budget_mb:g}; training through the frozen layers every step "
+                       f"(raise backbone.frozen_cache_mb to cache them)")
+    return True, f"on ({n_frames} frames x {bytes_per_frame / 1024:.1f} KB = {need_mb:.0f} MB, freeze={freeze})"
+
+
+class FrozenPrefixCache:
+    """``features[i]`` = the frozen prefix's output for frame ``i`` of the dataset."""
+
+    def __init__(self, features: Tensor):
+        self.features = features
+
+    @property
+    def nbytes(self) -> int:
+        return self.features.numel() * self.features.element_size()
+
+    def __len__(self) -> int:
+        return self.features.shape[0]
+
+    @classmethod
+    def build(cls, encoder: nn.Module, frames, prepare: Callable[[Tensor], Tensor],
+              batch_size: int = 256) -> FrozenPrefixCache:
+        """Run the prefix over ``frames`` (uint8 ``[N, H, W, C]``, e.g. the dataset's memory map) in batches.
+
+        ``prepare`` turns uint8 frames into the encoder input (normalisation, device, memory format); call it
+        inside the same autocast context as training so that the cached values equal the uncached ones.
+        """
+        n = len(frames)
+        out = None
+        for lo in range(0, n, batch_size):
+            chunk = torch.from_numpy(np.array(frames[lo:lo + batch_size]))  # a copy: memory maps are read-only
+            h = prefix_output(encoder, prepare(chunk))
+            if out is None:
+                out = torch.empty((n, *h.shape[1:]), dtype=h.dtype, device=h.device)
+            out[lo:lo + len(h)] = h
+        if out is None:
+            raise ValueError("FrozenPrefixCache.build: no frames")
+        return cls(out)
+
+    def lookup(self, ids: Tensor, channels_last: bool = False) -> Tensor:
+        h = self.features[ids.to(self.features.device)]
+        if channels_last and h.ndim == 4:
+            return h.contiguous(memory_format=torch.channels_last)
+        return h

@@ -1,0 +1,44 @@
+"""Smoke runs of the benchmark code (bench/) at tiny sizes: it runs, its tables have the expected rows, and
+bench_gpu.py's device choice (CUDA, else a one-line exit unless --allow-cpu)."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from bench import bench_gpu
+from bench.loop_common import build, sample_batches, time_bare, time_loop
+
+needs_no_cuda = pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")
+
+
+@needs_no_cuda
+def test_bench_gpu_without_cuda_is_one_line(capsys):
+    with pytest.raises(SystemExit) as e:
+        bench_gpu.main(["--rounds", "1"])
+    msg = str(e.value)
+    assert msg.startswith("bench_gpu: no CUDA device") and "--allow-cpu" in msg and "\n" not in msg
+    assert bench_gpu.pick_device(allow_cpu=True) == "cpu"
+
+
+def test_loop_timing_and_bare_on_real_loop(synthetic_dir):
+    cfg, dm, module = build(["priors=four", "state_dim=2", "backbone=cnn"], str(synthetic_dir))
+    batches = sample_batches(dm, 2)
+    assert len(batches) == 2 and batches[0].dtype == torch.uint8
+    assert time_bare(module, batches, "fp32+cl", steps=2, warmup=1) > 0
+    loop = time_loop(cfg, dm, module, steps=3, warmup=1)  # 2 batches an epoch: the steps cross an epoch
+    ms = loop["ms"]
+    assert loop["fps"] > 0 and ms["step"] > 0 and ms["pairs"] > 0 and ms["log"] > 0 and ms["prepare"] > 0
+    assert ms["model"] == pytest.approx(ms["step"] - ms["between"] - ms["pairs"] - ms["prepare"] - ms["log"])
+
+
+@needs_no_cuda
+def test_bench_gpu_cpu_smoke(synthetic_dir, capsys):
+    d = str(synthetic_dir)
+    bench_gpu.main(["--allow-cpu", "--data", d, "--paper-data", d, "--backbones", "cnn", "--rounds", "1",
+                    "--steps", "2", "--warmup", "1", "--modes", "fp32,fp32+cl", "--paper-steps", "2",
+                    "--loop-overrides", "priors=four", "state_dim=2",
+                    "--paper-overrides", "priors=four", "state_dim=2", "image_size=64"])
+    out = capsys.readouterr().out
+    assert "| cnn 64px freeze=0 | 32-true, channels_last=true |" in out
+    assert "| paper profile (resnet18 freeze=3, 64 px, batch 10, bf16-mixed) |" in out

@@ -1,0 +1,120 @@
+"""Frozen-prefix cache (srl.feature_cache + EncoderModule hooks): same results as the uncached path, a clear
+fallback over the memory budget, never used where the prefix output is not constant (the DAE)."""
+
+from __future__ import annotations
+
+import lightning as L
+import pytest
+import torch
+
+from srl.data import SRLDataModule
+from srl.feature_cache import FrozenPrefixCache, decide
+from srl.models import CNNEncoder, ResNetEncoder
+from srl.module import AutoencoderModule, PriorsModule
+
+WEIGHTS = {"temporal": 1.0, "proportionality": 1.0, "repeatability": 1.0, "causality": 1.0}
+
+
+@pytest.mark.parametrize("freeze", [0, 3, 6, 8])
+def test_resnet_prefix_then_rest_is_forward(freeze):
+    torch.manual_seed(0)
+    enc = ResNetEncoder(state_dim=3, freeze=freeze).eval()
+    x = torch.randn(4, 3, 64, 64)
+    with torch.no_grad():
+        torch.testing.assert_close(enc.trainable_rest(enc.frozen_prefix(x)), enc(x), rtol=1e-5, atol=1e-6)
+
+
+@pytest.mark.parametrize("freeze", [0, 2])
+def test_cnn_prefix_then_rest_is_forward(freeze):
+    torch.manual_seed(0)
+    enc = CNNEncoder(state_dim=3, freeze=freeze).eval()
+    x = torch.randn(4, 3, 64, 64)
+    with torch.no_grad():
+        torch.testing.assert_close(enc.trainable_rest(enc.frozen_prefix(x)), enc(x), rtol=1e-5, atol=1e-6)
+
+
+def test_decide_modes_and_budget():
+    enc = ResNetEncoder(state_dim=3, freeze=6)
+    assert decide(enc, "auto", 1000, 32 * 1024, 1024)[0]
+    assert not decide(enc, "off", 1000, 32 * 1024, 1024)[0]
+    use, why = decide(enc, "auto", 100_000, 32 * 1024, 1024)  # 3125 MB > 1024 MB
+    assert not use and "backbone.frozen_cache_mb" in why and "3125 MB" in why
+    assert not decide(ResNetEncoder(state_dim=3, freeze=3), "auto", 1000, 1024, 1024)[0]  # too shallow
+    assert decide(ResNetEncoder(state_dim=3, freeze=3), "on", 1000, 1024, 1024)[0]
+    assert not decide(ResNetEncoder(state_dim=3, freeze=0), "on", 1000, 1024, 1024)[0]  # nothing frozen
+    with pytest.raises(ValueError, match="backbone.frozen_cache"):
+        decide(enc, "sometimes", 10, 10, 10)
+
+
+def test_cache_build_matches_prefix():
+    enc = ResNetEncoder(state_dim=3, freeze=6).eval()
+    frames = torch.randint(0, 256, (10, 64, 64, 3), dtype=torch.uint8).numpy()
+    prep = lambda f: f.float().movedim(-1, -3) / 255  # noqa: E731
+    cache = FrozenPrefixCache.build(enc, frames, prep, batch_size=4)
+    assert len(cache) == 10 and cache.features.shape[1:] == (128, 8, 8)
+    with torch.no_grad():
+        want = enc.frozen_prefix(prep(torch.from_numpy(frames[[7, 2]])))
+    torch.testing.assert_close(cache.lookup(torch.tensor([7, 2])), want, rtol=1e-5, atol=1e-6)
+
+
+def _fit(module, path, steps=3):
+    L.seed_everything(0, verbose=False)
+    dm = SRLDataModule(path=str(path), batch_size=16, groups_per_batch=2, seed=0)
+    trainer = L.Trainer(max_steps=steps, limit_val_batches=0, logger=False, enable_checkpointing=False,
+                        enable_progress_bar=False, enable_model_summary=False, num_sanity_val_steps=0)
+    trainer.fit(module, datamodule=dm)
+    return trainer
+
+
+@pytest.mark.parametrize("channels_last", [True, pytest.param(False, marks=pytest.mark.slow)])
+def test_cached_training_equals_uncached(synthetic_dir, channels_last):
+    """Same seed, same batches: the weights after a few Adam steps agree within float tolerance."""
+    out, seen = {}, {}
+    for mode in ("off", "on"):
+        torch.manual_seed(0)
+        m = PriorsModule(weights=WEIGHTS, backbone="resnet18", freeze=6, state_dim=2, channels_last=channels_last,
+                         frozen_cache=mode)
+        calls = []
+        orig = m.encoder.frozen_prefix
+        m.encoder.frozen_prefix = lambda x, orig=orig, calls=calls: (calls.append(len(x)), orig(x))[1]
+        _fit(m, synthetic_dir)
+        out[mode] = {k: v.detach().clone() for k, v in m.encoder.state_dict().items()}
+        seen[mode] = calls
+    # uncached: the prefix runs each step; cached: once over the whole dataset (6 x 30 frames), then never
+    assert seen["off"] == []
+    assert seen["on"] == [1, 180]  # one probe frame (the output size), then the build; none in the steps
+    for k in out["off"]:
+        torch.testing.assert_close(out["on"][k], out["off"][k], rtol=1e-4, atol=1e-5)
+    # and training did move the trainable layers
+    torch.manual_seed(0)
+    init = PriorsModule(weights=WEIGHTS, backbone="resnet18", freeze=6, state_dim=2).encoder.state_dict()
+    assert not torch.allclose(init["backbone.layer4.0.conv1.weight"], out["on"]["backbone.layer4.0.conv1.weight"])
+    assert torch.equal(init["backbone.layer1.0.conv1.weight"], out["on"]["backbone.layer1.0.conv1.weight"])
+
+
+def test_cache_fallback_over_budget(synthetic_dir, capsys):
+    m = PriorsModule(weights=WEIGHTS, backbone="resnet18", freeze=6, state_dim=2, frozen_cache="on",
+                     frozen_cache_mb=0.5)
+    _fit(m, synthetic_dir, steps=1)
+    out = capsys.readouterr().out
+    assert "frozen-prefix cache: off" in out and "backbone.frozen_cache_mb=0.5" in out
+
+
+def test_cache_on_reports_and_is_dropped(synthetic_dir, capsys):
+    m = PriorsModule(weights=WEIGHTS, backbone="resnet18", freeze=7, state_dim=2, frozen_cache="auto")
+    _fit(m, synthetic_dir, steps=1)
+    assert "frozen-prefix cache: on (180 frames" in capsys.readouterr().out
+    assert m.feature_cache is None  # freed at the end of fit
+
+
+def test_autoencoder_never_caches(synthetic_dir, capsys):
+    m = AutoencoderModule(backbone="resnet18", freeze=7, state_dim=2, frozen_cache="on", noise_std=0.1)
+    L.seed_everything(0, verbose=False)
+    dm = SRLDataModule(path=str(synthetic_dir), mode="frames", batch_size=16, seed=0)
+    built = []
+    m.on_fit_end = lambda: built.append(m.feature_cache)
+    trainer = L.Trainer(max_steps=1, limit_val_batches=0, logger=False, enable_checkpointing=False,
+                        enable_progress_bar=False, enable_model_summary=False, num_sanity_val_steps=0)
+    trainer.fit(m, datamodule=dm)
+    assert built == [None]
+    assert "not a fixed function of the frame" in capsys.readouterr().out
