@@ -18,7 +18,7 @@ import statistics
 
 import torch
 
-from bench.loop_common import DEFAULT_DATA, build, load_avg, spread, time_loop
+from bench.loop_common import DEFAULT_DATA, build, load_avg, spread, time_loop, use_cpu_clock
 
 
 def epoch_s(loop: dict, steps_per_epoch: int) -> float:
@@ -33,9 +33,12 @@ def main(argv=None) -> None:
     ap.add_argument("--steps", type=int, default=8)
     ap.add_argument("--warmup", type=int, default=2)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--cpu-time", action="store_true", help="rates per CPU second of this process (use with "
+                    "--threads 1 on a shared machine) instead of per wall second")
     ap.add_argument("--overrides", nargs="*", default=[], help="more srl-train overrides")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
+    use_cpu_clock(args.cpu_time)
     rows = []
     for f in (int(x) for x in args.freeze.split(",")):
         per = {"off": [], "on": []}
@@ -53,7 +56,8 @@ def main(argv=None) -> None:
         setup = {m: statistics.median(x[0]["first_step_s"] for x in v) for m, v in per.items()}
         rows.append(f"| {f} | {per['off'][0][1]} | {step['off']:.0f} | {step['on']:.0f} | {setup['off']:.1f} | "
                     f"{setup['on']:.1f} | {med['off']:.1f} | {med['on']:.1f} | {spread(ratio)} |")
-    print(f"# frozen-prefix cache, ResNet18 64 px, CPU {args.threads} threads, torch {torch.__version__}, "
+    print(f"# frozen-prefix cache, ResNet18 64 px, CPU {args.threads} threads, "
+          f"{'CPU' if args.cpu_time else 'wall'} seconds, torch {torch.__version__}, "
           f"{args.rounds} rounds, load avg {load_avg()}\n")
     print("| freeze | steps/epoch | ms/step off | ms/step on | fit start→1st step off (s) | ... on (s) "
           "| epoch off (s) | epoch on (s) | on ÷ off |")

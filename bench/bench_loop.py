@@ -21,7 +21,17 @@ import statistics
 
 import torch
 
-from bench.loop_common import DEFAULT_DATA, MODES, build, load_avg, sample_batches, spread, time_bare, time_loop
+from bench.loop_common import (
+    DEFAULT_DATA,
+    MODES,
+    build,
+    load_avg,
+    sample_batches,
+    spread,
+    time_bare,
+    time_loop,
+    use_cpu_clock,
+)
 
 BACKBONES = {"cnn": ["backbone=cnn"], "resnet18": ["backbone=resnet18"]}
 STEPS = {"cnn": (12, 3), "resnet18": (6, 2)}  # measured steps, warmup steps (loop and bare)
@@ -83,6 +93,8 @@ def parse(argv=None):
     ap.add_argument("--steps", type=int, default=0, help="measured steps (default: per encoder)")
     ap.add_argument("--warmup", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--cpu-time", action="store_true", help="rates per CPU second of this process (use with "
+                    "--threads 1 on a shared machine) instead of per wall second")
     ap.add_argument("--loop-overrides", nargs="*", default=[], help="srl-train overrides for the loop")
     args = ap.parse_args(argv)
     args.modes = args.modes.split(",")
@@ -92,8 +104,10 @@ def parse(argv=None):
 def main(argv=None) -> None:
     args = parse(argv)
     torch.set_num_threads(args.threads)
+    use_cpu_clock(args.cpu_time)
     results = [run_backbone(b, args) for b in args.backbones.split(",")]
-    print(report(results, args, f"CPU, {args.threads} threads"))
+    clock = "CPU seconds of the process" if args.cpu_time else "wall seconds"
+    print(report(results, args, f"CPU, {args.threads} threads, rates per {clock}"))
 
 
 if __name__ == "__main__":

@@ -8,6 +8,11 @@ Runs ``python -m sweeps.run`` (the real multirun: joblib launcher, sweeps.job, c
 ``--columns`` of table2 x ``--seeds`` (development seeds), each job ``--epochs`` epochs of at most
 ``--batches`` steps, no end figures, no NIEQA, CPU profile. The variants alternate (jobs=2, jobs=1, jobs=2, ...)
 and the throughput ratio is taken per round: wall time jobs=1 ÷ jobs=2 (> 1: two single-thread jobs are faster).
+
+``--threads-only``: instead, the thread scaling of one job's training loop (CNN, five priors, 64 px), 1 vs 2 torch
+threads interleaved in one process: on an otherwise idle 2-core machine two 1-thread jobs give 2 x fps(1) against
+fps(2) for one 2-thread job, so 2 x fps(1) / fps(2) > 1 favours jobs=2 (the start-up and evaluation of each job,
+single-threaded Python mostly, favour it further).
 """
 
 from __future__ import annotations
@@ -20,7 +25,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench.loop_common import ROOT, load_avg, spread
+import torch
+
+from bench.loop_common import ROOT, build, load_avg, spread, time_loop
 
 
 def run_sweep(jobs: int, args, out: Path) -> float:
@@ -36,6 +43,20 @@ def run_sweep(jobs: int, args, out: Path) -> float:
     return dt
 
 
+def thread_scaling(args) -> None:
+    fps = {1: [], 2: []}
+    for _ in range(args.rounds):
+        for t in (1, 2):
+            torch.set_num_threads(t)
+            cfg, dm, module = build(["dataset=static_button_distractors", "priors=five", "backbone=cnn"],
+                                    f"{args.data_root}/static_button_distractors-64px")
+            fps[t].append(time_loop(cfg, dm, module, args.batches, 2)["fps"])
+    ratio = [2 * a / b for a, b in zip(fps[1], fps[2], strict=True)]
+    print(f"# one job's loop, 1 vs 2 torch threads ({args.rounds} rounds, load avg {load_avg()})\n")
+    print(f"| threads | loop frames/s |\n|---|---|\n| 1 | {spread(fps[1])} |\n| 2 | {spread(fps[2])} |\n")
+    print(f"2 x fps(1 thread) ÷ fps(2 threads): {spread(ratio)} (> 1 favours 2 jobs x 1 thread)")
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data-root", default="data")
@@ -44,7 +65,10 @@ def main(argv=None) -> None:
     ap.add_argument("--epochs", type=int, default=1)
     ap.add_argument("--batches", type=int, default=20)
     ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--threads-only", action="store_true", help="only the 1- vs 2-thread loop of one job")
     args = ap.parse_args(argv)
+    if args.threads_only:
+        return thread_scaling(args)
     times = {2: [], 1: []}
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(args.rounds):

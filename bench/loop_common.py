@@ -29,6 +29,20 @@ DEFAULT_DATA = "data/static_button_distractors-64px"  # the default data_root of
 MODES = {"fp32": (False, False), "fp32+cl": (False, True), "bf16": (True, False), "bf16+cl": (True, True)}
 
 
+_clock = time.perf_counter
+
+
+def use_cpu_clock(on: bool = True) -> None:
+    """Time in this process's CPU seconds (``time.process_time``) instead of wall seconds: on a shared machine
+    with 1 torch thread it measures the work done, not the share of the CPU the process was given."""
+    global _clock
+    _clock = time.process_time if on else time.perf_counter
+
+
+def now() -> float:
+    return _clock()
+
+
 def load_avg() -> str:
     return f"{os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else "n/a"
 
@@ -54,11 +68,11 @@ class _Timer:
 
     def wrap(self, fn):
         def timed(*a, **kw):
-            t = time.perf_counter()
+            t = now()
             try:
                 return fn(*a, **kw)
             finally:
-                self.total += time.perf_counter() - t
+                self.total += now() - t
         return timed
 
 
@@ -67,11 +81,11 @@ class StepClock(Callback):
         self.starts, self.ends, self.frames = [], [], []
 
     def on_train_batch_start(self, trainer, pl_module, batch, batch_idx):
-        self.starts.append(time.perf_counter())
+        self.starts.append(now())
         self.frames.append(len(batch["frames"]))
 
     def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
-        self.ends.append(time.perf_counter())
+        self.ends.append(now())
 
 
 def time_loop(cfg, dm, module, steps: int, warmup: int, device: str = "cpu") -> dict:
@@ -103,9 +117,9 @@ def time_loop(cfg, dm, module, steps: int, warmup: int, device: str = "cpu") -> 
 
         trainer = L.Trainer(default_root_dir=tmp, logger=CSVLogger(tmp, name="", version="csv"),
                             callbacks=[clock, Mark()], precision=cfg.precision, **tcfg)
-        t_fit = time.perf_counter()
+        t_fit = now()
         trainer.fit(module, datamodule=dm)
-        fit_s = time.perf_counter() - t_fit
+        fit_s = now() - t_fit
     s, e, f = clock.starts, clock.ends, clock.frames
     n = len(e) - warmup
     span = e[-1] - e[warmup - 1]
@@ -150,13 +164,13 @@ def time_bare(module, batches, mode: str, steps: int, warmup: int, device: str =
     for i in range(warmup):
         step(xs[i % len(xs)])
     sync(dev)
-    t, frames = time.perf_counter(), 0
+    t, frames = now(), 0
     for i in range(steps):
         x = xs[i % len(xs)]
         step(x)
         frames += len(x)
     sync(dev)
-    return frames / (time.perf_counter() - t)
+    return frames / (now() - t)
 
 
 def sync(dev: torch.device) -> None:

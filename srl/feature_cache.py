@@ -26,10 +26,10 @@ from torch import Tensor, nn
 __all__ = ["AUTO_MIN_FREEZE", "CACHE_MODES", "FrozenPrefixCache", "decide", "prefix_output"]
 
 CACHE_MODES = ("auto", "on", "off")
-#: ``mode=auto`` builds the cache from this freeze depth on: ResNet18 frozen through layer1 (5 of
+#: ``mode=auto`` builds the cache from this freeze depth on: ResNet18 frozen through layer2 (6 of
 #: conv1, bn1, relu, maxpool, layer1..4; docs/benchmarks.md has the freeze-depth sweep). The small CNN's
 #: blocks are cheap and its prefix maps large: never automatic.
-AUTO_MIN_FREEZE = {"ResNetEncoder": 5}
+AUTO_MIN_FREEZE = {"ResNetEncoder": 6}
 
 
 def prefix_output(encoder: nn.Module, example: Tensor) -> Tensor:

@@ -23,10 +23,10 @@ def test_bench_gpu_without_cuda_is_one_line(capsys):
 
 def test_loop_timing_and_bare_on_real_loop(synthetic_dir):
     cfg, dm, module = build(["priors=four", "state_dim=2", "backbone=cnn"], str(synthetic_dir))
-    batches = sample_batches(dm, 2)
-    assert len(batches) == 2 and batches[0].dtype == torch.uint8
+    batches = sample_batches(dm, 2)  # one batch an epoch here (4 training episodes x 29 transitions, batch 64)
+    assert len(batches) == 1 and batches[0].dtype == torch.uint8
     assert time_bare(module, batches, "fp32+cl", steps=2, warmup=1) > 0
-    loop = time_loop(cfg, dm, module, steps=3, warmup=1)  # 2 batches an epoch: the steps cross an epoch
+    loop = time_loop(cfg, dm, module, steps=3, warmup=1)  # the steps cross epochs
     ms = loop["ms"]
     assert loop["fps"] > 0 and ms["step"] > 0 and ms["pairs"] > 0 and ms["log"] > 0 and ms["prepare"] > 0
     assert ms["model"] == pytest.approx(ms["step"] - ms["between"] - ms["pairs"] - ms["prepare"] - ms["log"])

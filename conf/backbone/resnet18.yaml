@@ -9,7 +9,7 @@ normalize: imagenet    # input normalisation: imagenet (per-channel mean/std) | 
 # at 64 px; the paper profile (conf/profile/paper.yaml) sets bf16-mixed (for a GPU).
 precision: 32-true
 channels_last: true
-# frozen-prefix cache (srl/feature_cache.py): with freeze >= 5 (through layer1) "auto" computes the frozen layers'
+# frozen-prefix cache (srl/feature_cache.py): with freeze >= 6 (through layer2) "auto" computes the frozen layers'
 # output once per frame and trains the rest from it (same results); on | off force it.
 frozen_cache: auto
 frozen_cache_mb: 1024  # memory budget; over it, training runs through the frozen layers (a message says so)
