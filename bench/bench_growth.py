@@ -104,19 +104,32 @@ def size_table(args) -> list[str]:
     return ["| encoder | px | img/s (fwd+bwd+Adam) | µs per 1000 px | ÷ 64 px |", "|---|---|---|---|---|", *rows]
 
 
+def _unsorted_queries(s: np.ndarray) -> None:
+    """The neighbour search as srl.metrics did it before (queries in input order): the comparison column."""
+    from scipy.spatial import cKDTree
+
+    cKDTree(s).query(s, k=6)
+
+
 def knn_table(args) -> list[str]:
     rows, rng = [], np.random.default_rng(0)
     base = None
     for n in (10_000, 100_000, 1_000_000):
         g = rng.normal(size=(n, 3)).astype(np.float32)
         s = g + 0.1 * rng.normal(size=(n, 3)).astype(np.float32)
-        t = time.perf_counter()
-        knn_mse(s, g, k=5)
-        dt = time.perf_counter() - t
-        per = 1e6 * dt / n
+        dt, old = [], []
+        for _ in range(2):  # interleaved: knn_mse (tree-ordered queries), then the unsorted search alone
+            t = time.perf_counter()
+            knn_mse(s, g, k=5)
+            dt.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            _unsorted_queries(s)
+            old.append(time.perf_counter() - t)
+        per = 1e6 * min(dt) / n
         base = base or per
-        rows.append(f"| {n} | {dt:.3f} | {per:.2f} | {per / base:.2f} |")
-    return ["| points | KNN-MSE s | µs per point | ÷ 10k |", "|---|---|---|---|", *rows]
+        rows.append(f"| {n} | {min(dt):.3f} | {per:.2f} | {per / base:.2f} | {min(old):.3f} |")
+    return ["| points | KNN-MSE s (best of 2) | µs per point | ÷ 10k | neighbour search alone, unsorted queries (s) |",
+            "|---|---|---|---|---|", *rows]
 
 
 def main(argv=None) -> None:

@@ -143,8 +143,12 @@ def _knn(points: np.ndarray, k: int, workers: int = 1) -> np.ndarray:
     """Exact k nearest neighbours of every row of ``points`` among the others (self excluded by index)."""
     n = points.shape[0]
     tree = cKDTree(points)
-    _, idx = tree.query(points, k=k + 1, workers=workers)
-    idx = np.asarray(idx, dtype=np.int64).reshape(n, k + 1)
+    # Queries in the tree's leaf order: consecutive queries walk the same nodes, which stay in cache (measured
+    # 1.5x faster at 100k points, ~3x at 1M, docs/benchmarks.md); each query's result does not depend on the order.
+    order = tree.indices
+    _, idx_sorted = tree.query(points[order], k=k + 1, workers=workers)
+    idx = np.empty((n, k + 1), dtype=np.int64)
+    idx[order] = np.asarray(idx_sorted, dtype=np.int64).reshape(n, k + 1)
     drop = idx == np.arange(n)[:, None]
     # with ties at distance 0 (duplicates), the query may not be among its own k+1 results:
     # then all k+1 are valid neighbours and the farthest (last) one is dropped instead.
