@@ -26,6 +26,7 @@ import torch
 from bench.bench_loop import parse as parse_loop
 from bench.bench_loop import report, run_backbone
 from bench.loop_common import build, time_loop
+from srl.build import resolve_precision
 
 PAPER_DATA = "data/static_button_distractors-224px"
 
@@ -57,8 +58,9 @@ def paper_epoch(data: str, device: str, steps: int, warmup: int, extra: list[str
     n = len(dm.train_sampler())
     loop = time_loop(cfg, dm, module, steps, warmup, device)
     epoch = loop["first_step_s"] + n * loop["ms"]["step"] / 1e3
+    prec = resolve_precision(cfg.precision, device)
     return (f"| paper profile ({cfg.backbone.name} freeze={cfg.backbone.freeze}, {dm.data.frames.shape[1]} px, batch "
-            f"{cfg.batch_size}, {cfg.precision}) | {n} | {loop['ms']['step']:.1f} | {loop['fps']:.0f} | "
+            f"{cfg.batch_size}, {prec}) | {n} | {loop['ms']['step']:.1f} | {loop['fps']:.0f} | "
             f"{loop['first_step_s']:.1f} | {epoch:.1f} | {epoch * int(cfg.epochs) / 60:.1f} |")
 
 
@@ -74,6 +76,7 @@ def main(argv=None) -> None:
     mine, rest = own.parse_known_args(argv)
     args = parse_loop(rest)
     device = pick_device(mine.allow_cpu)
+    args.device = device
     where = torch.cuda.get_device_name(0) if device == "cuda" else f"CPU smoke run, {torch.get_num_threads()} threads"
     if device == "cpu":
         torch.set_num_threads(args.threads)

@@ -32,6 +32,7 @@ from bench.loop_common import (
     time_loop,
     use_cpu_clock,
 )
+from srl.build import resolve_precision
 
 BACKBONES = {"cnn": ["backbone=cnn"], "resnet18": ["backbone=resnet18"]}
 STEPS = {"cnn": (12, 3), "resnet18": (6, 2)}  # measured steps, warmup steps (loop and bare)
@@ -61,11 +62,12 @@ def report(results: list[dict], args, where: str) -> str:
              "|---|---|---|---|" + "---|" * len(args.modes) + "---|---|"]
     for r in results:
         c, rs = r["cfg"], r["rounds"]
-        same = ("bf16" if "bf16" in str(c.precision) else "fp32") + ("+cl" if c.channels_last else "")
+        prec = resolve_precision(c.precision, args.device)
+        same = ("bf16" if "bf16" in str(prec) else "fp32") + ("+cl" if c.channels_last else "")
         fps = [x["loop"]["fps"] for x in rs]
         bare = {m: [x["bare"][m] for x in rs] for m in args.modes}
         same_ratio = [x["loop"]["fps"] / x["bare"][same] for x in rs] if same in args.modes else None
-        lines.append(f"| {r['name']} {c.image_size}px freeze={c.backbone.freeze} | {c.precision}, channels_last="
+        lines.append(f"| {r['name']} {c.image_size}px freeze={c.backbone.freeze} | {prec}, channels_last="
                      f"{str(c.channels_last).lower()} | "
                      f"{statistics.mean(x['loop']['frames_per_step'] for x in rs):.0f} "
                      f"| {statistics.median(fps):.0f} | "
@@ -98,6 +100,7 @@ def parse(argv=None):
     ap.add_argument("--loop-overrides", nargs="*", default=[], help="srl-train overrides for the loop")
     args = ap.parse_args(argv)
     args.modes = args.modes.split(",")
+    args.device = "cpu"
     return args
 
 

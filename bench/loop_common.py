@@ -20,7 +20,7 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from lightning.pytorch.callbacks import Callback
 
-from srl.build import build_datamodule, build_module
+from srl.build import build_datamodule, build_module, resolve_precision
 from srl.models import preprocess
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -116,7 +116,8 @@ def time_loop(cfg, dm, module, steps: int, warmup: int, device: str = "cpu") -> 
         from lightning.pytorch.loggers import CSVLogger
 
         trainer = L.Trainer(default_root_dir=tmp, logger=CSVLogger(tmp, name="", version="csv"),
-                            callbacks=[clock, Mark()], precision=cfg.precision, **tcfg)
+                            callbacks=[clock, Mark()],
+                            precision=resolve_precision(cfg.precision, device), **tcfg)
         t_fit = now()
         trainer.fit(module, datamodule=dm)
         fit_s = now() - t_fit

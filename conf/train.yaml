@@ -29,7 +29,7 @@ epochs: 15
 partial_freeze: 1          # freeze depth of the tables' "3f" columns (set by the profile)
 num_workers: 0             # DataLoader workers (batches are gathered with fancy indexing: 0 is fine)
 threads: null              # torch.set_num_threads per job (null: leave torch's default)
-precision: ${backbone.precision}          # per encoder (conf/backbone/*.yaml: its fastest correct setting); 32-true | bf16-mixed
+precision: ${backbone.precision}          # per encoder (conf/backbone/*.yaml): auto (bf16-mixed where bf16 is native, else 32-true) | 32-true | bf16-mixed
 channels_last: ${backbone.channels_last}  # per encoder: NHWC memory format for weights and inputs
 knn_k: 5                   # k of the KNN-MSE (srl-zoo: 5, the paper's script: 10)
 ckpt_path: null            # "last" resumes the newest run folder of this dataset/method, or a .ckpt path

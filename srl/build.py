@@ -65,6 +65,29 @@ def ensure_dataset(cfg) -> Path:
     return path
 
 
+def cpu_has_native_bf16() -> bool:
+    """Whether this CPU computes bf16 in hardware (AMX or AVX512-BF16: /proc/cpuinfo flags; False elsewhere)."""
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return False
+    return "amx_bf16" in flags or "avx512_bf16" in flags
+
+
+def resolve_precision(precision, accelerator: str = "auto") -> str:
+    """``precision=auto``: bf16-mixed where bf16 is native (a CUDA GPU that supports it, or a CPU with AMX /
+    AVX512-BF16: measured 1.7-2x faster than fp32 for both encoders, docs/benchmarks.md), else 32-true.
+    Any other value is passed to Lightning unchanged."""
+    if str(precision) != "auto":
+        return precision
+    import torch
+
+    on_gpu = str(accelerator) in ("auto", "gpu", "cuda") and torch.cuda.is_available()
+    if on_gpu:
+        return "bf16-mixed" if torch.cuda.is_bf16_supported() else "32-true"
+    return "bf16-mixed" if cpu_has_native_bf16() else "32-true"
+
+
 def build_datamodule(cfg, path: Path) -> SRLDataModule:
     method = cfg.method.name
     frames = method in ("supervised", "autoencoder")

@@ -25,6 +25,7 @@ from srl.build import (
     dataset_dir,
     ensure_dataset,
     find_last_checkpoint,
+    resolve_precision,
 )
 from srl.config import check_config
 from srl.evaluation import evaluate_module
@@ -58,7 +59,7 @@ def run(cfg: DictConfig) -> dict:
             tcfg = OmegaConf.to_container(cfg.trainer, resolve=True)
             tcfg = {k: v for k, v in tcfg.items() if v is not None}
             trainer = L.Trainer(default_root_dir=str(run_dir), logger=loggers, callbacks=build_callbacks(cfg, run_dir),
-                                precision=cfg.precision, **tcfg)
+                                precision=resolve_precision(cfg.precision, tcfg.get("accelerator", "auto")), **tcfg)
             trainer.fit(module, datamodule=dm, ckpt_path=str(ckpt) if ckpt else None)
             best = trainer.checkpoint_callback.best_model_path or None
             if cfg.callbacks.evaluate == "best" and best:

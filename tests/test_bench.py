@@ -8,6 +8,7 @@ import torch
 
 from bench import bench_gpu
 from bench.loop_common import build, sample_batches, time_bare, time_loop
+from srl.build import resolve_precision
 
 needs_no_cuda = pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")
 
@@ -40,5 +41,5 @@ def test_bench_gpu_cpu_smoke(synthetic_dir, capsys):
                     "--loop-overrides", "priors=four", "state_dim=2",
                     "--paper-overrides", "priors=four", "state_dim=2", "image_size=64"])
     out = capsys.readouterr().out
-    assert "| cnn 64px freeze=0 | 32-true, channels_last=true |" in out
+    assert f"| cnn 64px freeze=0 | {resolve_precision('auto', 'cpu')}, channels_last=true |" in out
     assert "| paper profile (resnet18 freeze=3, 64 px, batch 10, bf16-mixed) |" in out
