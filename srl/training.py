@@ -26,6 +26,7 @@ from srl.build import (
     dataset_dir,
     ensure_dataset,
     find_last_checkpoint,
+    resolve_precision,
 )
 from srl.config import check_config
 from srl.errors import CheckpointError, check_checkpoint
@@ -66,7 +67,7 @@ def run(cfg: DictConfig) -> dict:
             tcfg = OmegaConf.to_container(cfg.trainer, resolve=True)
             tcfg = {k: v for k, v in tcfg.items() if v is not None}
             trainer = L.Trainer(default_root_dir=str(run_dir), logger=loggers, callbacks=build_callbacks(cfg, run_dir),
-                                precision=cfg.precision, **tcfg)
+                                precision=resolve_precision(cfg.precision, tcfg.get("accelerator", "auto")), **tcfg)
             trainer.fit(module, datamodule=dm, ckpt_path=str(ckpt) if ckpt else None)
             if trainer.global_rank != 0:  # DDP: rank 0 alone evaluates and writes metrics.json, states.npz, plots
                 return {"status": "ok", "rank": int(trainer.global_rank)}
