@@ -28,23 +28,23 @@ def check_config(cfg, dataset_dir: Path | None = None) -> None:
     method = cfg.method.name
     if method not in METHODS:
         fail("method.name", f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
-    if int(cfg.state_dim) < 1:
+    if _num(cfg, "state_dim") < 1:
         fail("state_dim", f"must be >= 1, got {cfg.state_dim}")
     name = cfg.backbone.name
     if name not in BACKBONE_DEPTH:
         fail("backbone.name", f"unknown backbone {name!r}; expected one of {', '.join(BACKBONE_DEPTH)}")
     depth = BACKBONE_DEPTH[name]
-    if not 0 <= int(cfg.backbone.freeze) <= depth:
+    if not 0 <= _num(cfg, "backbone.freeze") <= depth:
         fail("backbone.freeze", f"{cfg.backbone.freeze} is outside 0..{depth} for {name} "
              f"({'conv1, bn1, relu, maxpool, layer1..layer4' if name == 'resnet18' else 'its 5 conv blocks'})")
     if cfg.backbone.get("frozen_cache", "off") not in ("auto", "on", "off"):
         fail("backbone.frozen_cache", f"expected auto, on or off, got {cfg.backbone.frozen_cache!r}")
-    if int(cfg.image_size) < 32 or int(cfg.image_size) % 32:
+    if _num(cfg, "image_size") < 32 or _num(cfg, "image_size") % 32:
         fail("image_size", f"must be a multiple of 32 (>= 32) for the encoders/decoder, got {cfg.image_size}")
     for key in ("batch_size", "epochs"):
-        if int(cfg[key]) < 1:
+        if _num(cfg, key) < 1:
             fail(key, f"must be >= 1, got {cfg[key]}")
-    if float(cfg.lr) <= 0:
+    if _num(cfg, "lr", float) <= 0:
         fail("lr", f"must be > 0, got {cfg.lr}")
     if cfg.callbacks.get("evaluate", "last") not in ("last", "best"):
         fail("callbacks.evaluate", f"expected last or best, got {cfg.callbacks.evaluate!r}")
@@ -55,7 +55,7 @@ def check_config(cfg, dataset_dir: Path | None = None) -> None:
         for k, v in weights.items():
             if k not in PRIOR_NAMES:
                 fail(f"priors.weights.{k}", f"unknown prior; known priors: {', '.join(PRIOR_NAMES)}")
-            if v is None or float(v) < 0:
+            if v is None or _num(cfg, f"priors.weights.{k}", float) < 0:
                 fail(f"priors.weights.{k}", f"weights must be >= 0, got {v}")
         if not any(float(v) > 0 for v in weights.values()):
             fail("priors.weights", "all weights are 0: enable at least one prior")
@@ -64,3 +64,14 @@ def check_config(cfg, dataset_dir: Path | None = None) -> None:
     if dataset_dir is not None and not (dataset_dir / "dataset.json").exists() and not cfg.dataset.auto_generate:
         fail("dataset.dir", f"no dataset at {dataset_dir}; generate it with `{generate_command(cfg)}` "
              "(or pass dataset.auto_generate=true)")
+
+
+def _num(cfg, key: str, kind=int):
+    """``cfg.<key>`` as a number; a value that is not one is the user's error, named by its key."""
+    from omegaconf import OmegaConf
+
+    value = OmegaConf.select(cfg, key)
+    try:
+        return kind(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{key}: expected {'an integer' if kind is int else 'a number'}, got {value!r}") from None

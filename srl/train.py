@@ -7,13 +7,14 @@ import warnings
 import hydra
 from omegaconf import DictConfig
 
+from sim.hydra_cli import check_overrides
 from srl.build import CONF_DIR
 from srl.errors import exit_user_error, user_error_message
 from srl.training import run
 
 
 @hydra.main(config_path=CONF_DIR, config_name="train", version_base="1.3")
-def main(cfg: DictConfig) -> float:
+def _main(cfg: DictConfig) -> float:
     warnings.filterwarnings("ignore", message=".*LeafSpec.*")
     warnings.filterwarnings("ignore", message=".*log_every_n_steps.*")
     from hydra.core.hydra_config import HydraConfig
@@ -27,6 +28,12 @@ def main(cfg: DictConfig) -> float:
             raise
         exit_user_error("srl-train", message)
     return float(metrics["val"]["knn_mse"]) if "val" in metrics else float("nan")  # DDP rank > 0: nothing
+
+
+def main():
+    """The console script: a config Hydra cannot compose is one line (sim.hydra_cli), then Hydra's main."""
+    check_overrides("srl-train", CONF_DIR, "train")
+    return _main()
 
 
 if __name__ == "__main__":

@@ -229,3 +229,24 @@ def test_scratch_of_a_live_writer_is_kept(tmp_path):
     assert stale(target) == [theirs]
     assert remove_stale(target, say=lambda *a: None) == [theirs] and not theirs.exists()
     assert mine.exists() and other_host.exists()
+
+
+@pytest.mark.parametrize("module, prog, override, needle", [
+    ("srl.train", "srl-train", "dataset=nope", "Could not find 'dataset/nope'"),
+    ("sim.generate", "srl-generate", "dataset=nope", "Could not find 'dataset/nope'"),
+    ("srl.rl.cli", "srl-rl", "env=nope", "Could not find 'env/nope'"),
+    ("srl.train", "srl-train", "no_such_key=1", "Could not override 'no_such_key'"),
+])
+def test_config_hydra_cannot_compose_is_one_line(tmp_path, module, prog, override, needle):
+    # Hydra's own report is several lines and exit 1; sim.hydra_cli composes first and reports it in one
+    line = _one_line(_cli(tmp_path, "-m", module, override), prog, needle)
+    assert "Config search path" not in line
+
+
+@pytest.mark.parametrize("override, key", [("epochs=", "epochs"), ("lr=abc", "lr"),
+                                           ("priors.weights.temporal=x", "priors.weights.temporal")])
+def test_config_value_that_is_not_a_number_names_its_key(tmp_path, override, key):
+    res = _cli(tmp_path, "-m", "srl.train", override, f"hydra.run.dir={tmp_path / 'run'}",
+               f"data_root={tmp_path / 'data'}")
+    _one_line(res, "srl-train", f"{key}: expected")
+    _failed_record(tmp_path / "run", "ConfigError")

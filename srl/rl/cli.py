@@ -12,6 +12,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
+from sim.hydra_cli import check_overrides
 from srl.rl.job import RLConfigError, run
 
 # absolute, so that the console script finds the configs from any working directory (srl.build.CONF_DIR, without
@@ -20,7 +21,7 @@ CONF_DIR = str(Path(__file__).resolve().parents[2] / "conf")
 
 
 @hydra.main(config_path=CONF_DIR, config_name="rl", version_base="1.3")
-def main(cfg: DictConfig) -> float:
+def _main(cfg: DictConfig) -> float:
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
@@ -32,6 +33,12 @@ def main(cfg: DictConfig) -> float:
         print(f"srl-rl: error: {exc}", file=sys.stderr)
         sys.exit(2)
     return float(out["success_rate"])
+
+
+def main():
+    """The console script: a config Hydra cannot compose is one line (sim.hydra_cli), then Hydra's main."""
+    check_overrides("srl-rl", CONF_DIR, "rl")
+    return _main()
 
 
 if __name__ == "__main__":
