@@ -6,7 +6,7 @@
 
 Runs ``python -m sweeps.run`` (the real multirun: joblib launcher, sweeps.job, collection) on a reduced table:
 ``--columns`` of table2 x ``--seeds`` (development seeds), each job ``--epochs`` epochs of at most
-``--batches`` steps, no end figures, no NIEQA, CPU profile. The variants alternate (jobs=2, jobs=1, jobs=2, ...)
+``--batches`` steps, no end figures and no NIEQA unless ``--full``, CPU profile. The variants alternate (jobs=2, jobs=1, jobs=2, ...)
 and the throughput ratio is taken per round: wall time jobs=1 ÷ jobs=2 (> 1: two single-thread jobs are faster).
 
 ``--threads-only``: instead, the thread scaling of one job's training loop (CNN, five priors, 64 px), 1 vs 2 torch
@@ -33,8 +33,9 @@ from bench.loop_common import ROOT, build, load_avg, spread, time_loop
 def run_sweep(jobs: int, args, out: Path) -> float:
     cmd = [sys.executable, "-m", "sweeps.run", "table2", "profile=cpu", f"seeds={args.seeds}",
            f"columns={args.columns}", f"jobs={jobs}", f"data_root={args.data_root}", f"sweep_dir={out}",
-           f"epochs={args.epochs}", f"trainer.limit_train_batches={args.batches}", "evaluate_at_end=false",
-           "nieqa=false", "trainer.enable_progress_bar=false"]
+           f"epochs={args.epochs}", f"trainer.limit_train_batches={args.batches}", "trainer.enable_progress_bar=false"]
+    if not args.full:
+        cmd += ["evaluate_at_end=false", "nieqa=false"]
     t = time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     dt = time.perf_counter() - t
@@ -65,6 +66,8 @@ def main(argv=None) -> None:
     ap.add_argument("--epochs", type=int, default=1)
     ap.add_argument("--batches", type=int, default=20)
     ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--full", action="store_true",
+                    help="keep each job's end-of-run evaluation (NIEQA, probes, figures), as in a real table sweep")
     ap.add_argument("--threads-only", action="store_true", help="only the 1- vs 2-thread loop of one job")
     args = ap.parse_args(argv)
     if args.threads_only:
@@ -78,7 +81,7 @@ def main(argv=None) -> None:
     n = len(args.columns.split(",")) * len(args.seeds.split(","))
     ratio = [a / b for a, b in zip(times[1], times[2], strict=True)]
     print(f"\n# sweep throughput ({n} jobs: {args.columns} x seeds {args.seeds}, {args.epochs} epoch(s) of <= "
-          f"{args.batches} steps; load avg {load_avg()})\n")
+          f"{args.batches} steps, end evaluation {'on' if args.full else 'off'}; load avg {load_avg()})\n")
     print("| variant | wall s (median [min-max]) | jobs/min |\n|---|---|---|")
     for jobs in (2, 1):
         med = statistics.median(times[jobs])
