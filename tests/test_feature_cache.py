@@ -57,18 +57,24 @@ def test_cache_build_matches_prefix():
     torch.testing.assert_close(cache.lookup(torch.tensor([7, 2])), want, rtol=1e-5, atol=1e-6)
 
 
-def _fit(module, path, steps=3):
+def _fit(module, path, steps=3, precision="32-true"):
     L.seed_everything(0, verbose=False)
     dm = SRLDataModule(path=str(path), batch_size=16, groups_per_batch=2, seed=0)
     trainer = L.Trainer(max_steps=steps, limit_val_batches=0, logger=False, enable_checkpointing=False,
+                        precision=precision,
                         enable_progress_bar=False, enable_model_summary=False, num_sanity_val_steps=0)
     trainer.fit(module, datamodule=dm)
     return trainer
 
 
-@pytest.mark.parametrize("channels_last", [True, pytest.param(False, marks=pytest.mark.slow)])
-def test_cached_training_equals_uncached(synthetic_dir, channels_last):
-    """Same seed, same batches: the weights after a few Adam steps agree within float tolerance."""
+@pytest.mark.parametrize(("channels_last", "precision"), [
+    (True, "32-true"),
+    (True, "bf16-mixed"),  # the default where bf16 is native (precision: auto); works, slower, on any CPU
+    pytest.param(False, "32-true", marks=pytest.mark.slow),
+])
+def test_cached_training_equals_uncached(synthetic_dir, channels_last, precision):
+    """Same seed, same batches: the weights after a few Adam steps agree within float tolerance (bf16: the cache
+    holds the prefix's bf16 output, the same values the uncached path feeds the rest of the network)."""
     out, seen = {}, {}
     for mode in ("off", "on"):
         torch.manual_seed(0)
@@ -77,7 +83,7 @@ def test_cached_training_equals_uncached(synthetic_dir, channels_last):
         calls = []
         orig = m.encoder.frozen_prefix
         m.encoder.frozen_prefix = lambda x, orig=orig, calls=calls: (calls.append(len(x)), orig(x))[1]
-        _fit(m, synthetic_dir)
+        _fit(m, synthetic_dir, precision=precision)
         out[mode] = {k: v.detach().clone() for k, v in m.encoder.state_dict().items()}
         seen[mode] = calls
     # uncached: the prefix runs each step; cached: once over the whole dataset (6 x 30 frames), then never
