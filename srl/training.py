@@ -26,6 +26,7 @@ from srl.build import (
     dataset_dir,
     ensure_dataset,
     find_last_checkpoint,
+    resolve_epochs,
     resolve_precision,
 )
 from srl.config import check_config
@@ -63,9 +64,19 @@ def run(cfg: DictConfig) -> dict:
         loggers = build_loggers(cfg, run_dir, resumed)
         best = None
         module = build_module(cfg, dm) if method != "ground_truth" else None
+        epochs = int(cfg.epochs)
         if method not in NO_TRAINING:
             tcfg = OmegaConf.to_container(cfg.trainer, resolve=True)
             tcfg = {k: v for k, v in tcfg.items() if v is not None}
+            min_steps = cfg.method.get("min_steps")
+            if min_steps:
+                steps = len(dm.train_dataloader())
+                epochs = resolve_epochs(tcfg.get("max_epochs", epochs), min_steps, steps,
+                                        limited=tcfg.get("limit_train_batches") is not None)
+                if epochs != tcfg.get("max_epochs"):
+                    print(f"[srl-train] {method}: {epochs} epochs instead of {tcfg.get('max_epochs')}, to train at "
+                          f"least method.min_steps={min_steps} steps ({steps} steps an epoch)")
+                tcfg["max_epochs"] = epochs
             trainer = L.Trainer(default_root_dir=str(run_dir), logger=loggers, callbacks=build_callbacks(cfg, run_dir),
                                 precision=resolve_precision(cfg.precision, tcfg.get("accelerator", "auto")), **tcfg)
             trainer.fit(module, datamodule=dm, ckpt_path=str(ckpt) if ckpt else None)
@@ -79,7 +90,8 @@ def run(cfg: DictConfig) -> dict:
                    "priors_weights": OmegaConf.to_container(cfg.priors.weights) if method == "priors" else None,
                    "backbone": cfg.backbone.name, "freeze": int(cfg.backbone.freeze),
                    "pretrained": cfg.backbone.pretrained, "image_size": int(cfg.image_size),
-                   "state_dim": int(cfg.state_dim), "seed": int(cfg.seed), "epochs": int(cfg.epochs),
+                   "state_dim": int(cfg.state_dim), "seed": int(cfg.seed), "epochs": epochs,
+                   "min_steps": cfg.method.get("min_steps"),
                    "batch_size": int(cfg.batch_size), "lr": float(cfg.lr), "best_checkpoint": best,
                    "evaluated": "none" if method in NO_TRAINING else cfg.callbacks.evaluate,
                    "sweep_name": cfg.sweep_name,
