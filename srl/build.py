@@ -101,6 +101,16 @@ def resolve_epochs(epochs: int, min_steps: int | None, steps_per_epoch: int, lim
     return max(epochs, -(-int(min_steps) // int(steps_per_epoch)))
 
 
+def reference_tolerance(cfg) -> list[float] | None:
+    """Per-axis half-width of the fifth prior's reference region: ``priors.reference.tolerance`` when set, else
+    the dataset preset's ``reference_tolerance`` (dataset 1: ±0.1 m, the paper's code), else None (the one
+    ``dataset.json`` records for the point)."""
+    for tol in (cfg.priors.reference.get("tolerance"), cfg.dataset.get("reference_tolerance")):
+        if tol is not None:
+            return [float(t) for t in tol]
+    return None
+
+
 def build_datamodule(cfg, path: Path) -> SRLDataModule:
     method = cfg.method.name
     frames = method in ("supervised", "autoencoder", *BASELINES)
@@ -112,8 +122,7 @@ def build_datamodule(cfg, path: Path) -> SRLDataModule:
         action_match=cfg.dataset.action_match, action_precision=float(cfg.dataset.action_precision),
         reference=cfg.dataset.reference if uses_ref else None,
         reference_mode=cfg.priors.reference.mode if method == "priors" else "adhoc",
-        reference_tolerance=(None if method != "priors" or cfg.priors.reference.tolerance is None
-                             else list(cfg.priors.reference.tolerance)),
+        reference_tolerance=reference_tolerance(cfg) if method == "priors" else None,
         seed=int(cfg.seed), num_workers=int(cfg.num_workers))
 
 

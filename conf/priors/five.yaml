@@ -14,5 +14,5 @@ weights:
                         # state pairs, its gradient reversed into the encoder.  Columns priors{4,5}_episode.
 reference:
   mode: adhoc          # adhoc: the dataset's reference point named by dataset.reference; random: a random training state
-  tolerance: null      # per-axis tolerance override (list); null: the dataset's own
+  tolerance: null      # per-axis tolerance override (list); null: the preset's dataset.reference_tolerance, else the dataset.json one
 cross_episode_only: false   # only pair transitions from different sequences
