@@ -1,0 +1,98 @@
+"""Check issue #8's goals against the committed result tables (validation split, KNN-MSE ÷ floor).
+
+    python docs/results/goals.py [docs/results]        # prints one line per goal: met / NOT met, with the numbers
+
+Reads only ``table{1,2,3,4}-cpu.csv`` (the collector's long format). No goal is tuned here: each line states
+the numbers it compared.
+"""
+
+from __future__ import annotations
+
+import csv
+import statistics
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+
+def load(path: Path) -> dict:
+    """{(column, metric): {seed: value}} of the validation split."""
+    out = defaultdict(dict)
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            if r["split"] == "val":
+                out[(r["column"], r["metric"])][int(r["seed"])] = float(r["value"])
+    return out
+
+
+def ratio(t, col):
+    return t.get((col, "knn_mse_ratio"), {})
+
+
+def mean(d):
+    return statistics.fmean(d.values()) if d else float("nan")
+
+
+def fmt(d):
+    return "{" + ", ".join(f"{s}: {v:.2f}" for s, v in sorted(d.items())) + "}"
+
+
+def every(a, b):
+    """a < b in every seed both have."""
+    seeds = sorted(set(a) & set(b))
+    return bool(seeds) and all(a[s] < b[s] for s in seeds)
+
+
+def check(folder: Path) -> list[tuple[bool, str]]:
+    t = {n: load(folder / f"table{n}-cpu.csv") for n in (1, 2, 3, 4) if (folder / f"table{n}-cpu.csv").exists()}
+    res = []
+    if 3 in t:
+        p5, p4, ae, sup = (ratio(t[3], c) for c in ("priors5_freeze3", "priors4_freeze3", "autoencoder", "supervised"))
+        res.append((every(p5, ae) and every(p5, p4),
+                    f"T3: five priors below the autoencoder and four priors in every seed: p5 {fmt(p5)}, p4 {fmt(p4)}, "
+                    f"AE {fmt(ae)}"))
+        res.append((mean(p5) <= 1.5 * mean(sup), f"T3: five priors' mean {mean(p5):.2f} within 1.5 × supervised's "
+                                                 f"{mean(sup):.2f} (≤ {1.5 * mean(sup):.2f})"))
+        s5, s4 = t[3].get(("priors5_freeze3", "seq_cluster_ratio"), {}), t[3].get(("priors4_freeze3", "seq_cluster_ratio"), {})
+        res.append((mean(s5) <= 1.3, f"T3: five priors' sequence-clustering ratio {mean(s5):.2f} ≤ 1.3"))
+        res.append((mean(s4) > 2, f"T3: four priors' sequence-clustering ratio {mean(s4):.2f} > 2 (the failure shows)"))
+    if 1 in t:
+        p4 = ratio(t[1], "priors4_freeze3")
+        for col in ("priors5_freeze3", "priors5_ref_random"):
+            p5 = ratio(t[1], col)
+            res.append((mean(p5) <= mean(p4), f"T1: {col} mean {mean(p5):.2f} ≤ four priors' {mean(p4):.2f} "
+                                              f"(per seed {fmt(p5)} vs {fmt(p4)})"))
+    if 4 in t:
+        b, ae = ratio(t[4], "priors5_ref_button"), ratio(t[4], "autoencoder")
+        res.append((mean(b) < mean(ae), f"T4: five priors (button) mean {mean(b):.2f} below the autoencoder's "
+                                        f"{mean(ae):.2f} (per seed {fmt(b)} vs {fmt(ae)})"))
+    if 2 in t:
+        sup, p5, p4, ae = (ratio(t[2], c) for c in ("supervised", "priors5_freeze3", "priors4_freeze3", "autoencoder"))
+        seeds = sorted(set(sup) & set(p5) & set(p4) & set(ae))
+        ok = bool(seeds) and all(sup[s] < p5[s] <= p4[s] < ae[s] for s in seeds)
+        res.append((ok, f"T2: supervised < five ≤ four < autoencoder in every seed: sup {fmt(sup)}, p5 {fmt(p5)}, "
+                        f"p4 {fmt(p4)}, AE {fmt(ae)}"))
+    for n in (2, 3, 4):
+        if n not in t:
+            continue
+        priors = [c for c in ("priors4_freeze3", "priors5_freeze3", "priors5_ref_button", "priors5_ref_begin")
+                  if ratio(t[n], c)]
+        for base in ("pixels", "pca"):
+            bar = mean(ratio(t[n], base))
+            for c in priors:
+                m = mean(ratio(t[n], c))
+                res.append((m < bar, f"T{n}: {c} mean {m:.2f} below {base} {bar:.2f}"))
+    return res
+
+
+def main(argv=None) -> int:
+    folder = Path((argv or sys.argv[1:] or ["docs/results"])[0])
+    res = check(folder)
+    for ok, line in res:
+        print(("met      " if ok else "NOT met  ") + line)
+    print(f"\n{sum(ok for ok, _ in res)} of {len(res)} goals met")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
