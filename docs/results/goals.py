@@ -53,7 +53,8 @@ def check(folder: Path) -> list[tuple[bool, str]]:
                     f"AE {fmt(ae)}"))
         res.append((mean(p5) <= 1.5 * mean(sup), f"T3: five priors' mean {mean(p5):.2f} within 1.5 × supervised's "
                                                  f"{mean(sup):.2f} (≤ {1.5 * mean(sup):.2f})"))
-        s5, s4 = t[3].get(("priors5_freeze3", "seq_cluster_ratio"), {}), t[3].get(("priors4_freeze3", "seq_cluster_ratio"), {})
+        s5 = t[3].get(("priors5_freeze3", "seq_cluster_ratio"), {})
+        s4 = t[3].get(("priors4_freeze3", "seq_cluster_ratio"), {})
         res.append((mean(s5) <= 1.3, f"T3: five priors' sequence-clustering ratio {mean(s5):.2f} ≤ 1.3"))
         res.append((mean(s4) > 2, f"T3: four priors' sequence-clustering ratio {mean(s4):.2f} > 2 (the failure shows)"))
     if 1 in t:
