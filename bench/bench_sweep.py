@@ -7,7 +7,8 @@
 Runs ``python -m sweeps.run`` (the real multirun: joblib launcher, sweeps.job, collection) on a reduced table:
 ``--columns`` of table2 x ``--seeds`` (development seeds), each job ``--epochs`` epochs of at most
 ``--batches`` steps, no end figures and no NIEQA unless ``--full``, CPU profile. The variants alternate
-(jobs=2, jobs=1, jobs=2, ...) and the throughput ratio is taken per round: wall time jobs=1 ÷ jobs=2 (> 1: two single-thread jobs are faster).
+(jobs=2, jobs=1, jobs=2, ...) and the throughput ratio is taken per round: wall time jobs=1 ÷ jobs=2 (> 1: two
+single-thread jobs are faster).
 
 ``--threads-only``: instead, the thread scaling of one job's training loop (CNN, five priors, 64 px), 1 vs 2 torch
 threads interleaved in one process: on an otherwise idle 2-core machine two 1-thread jobs give 2 x fps(1) against
