@@ -5,7 +5,9 @@
 ``--out`` (default ``<folder>/rl-results.csv``): one row per (column, seed, split, metric) of every ok job,
 ``split`` = ``eval`` (the fixed evaluation episodes), ``metric`` in ``success_rate``, ``mean_return``.
 ``--md`` (default ``<folder>/rl-results.md``): mean ± sample std over seeds per column. Failed jobs are
-listed, not counted. The column of a job is the ``column`` its ``rl.json`` records (``srl.rl.job.column_name``).
+listed, not counted; so are the jobs that a ``sweep.json`` in the folder (an RL sweep's manifest,
+``sweeps.rl_run``) expected and that left no ``rl.json``, and the rows follow its column order. The column
+of a job is the ``column`` its ``rl.json`` records (``srl.rl.job.column_name``).
 """
 
 from __future__ import annotations
@@ -36,6 +38,47 @@ def collect(folder: str | Path) -> tuple[list[dict], list[str]]:
     return rows, failed
 
 
+def rl_manifest(folder: str | Path) -> dict:
+    """``<folder>/sweep.json`` when it is an RL sweep's (``"kind": "rl"``), else {}."""
+    path = Path(folder) / "sweep.json"
+    manifest = json.loads(path.read_text()) if path.exists() else {}
+    return manifest if manifest.get("kind") == "rl" else {}
+
+
+def missing(folder: str | Path, rows: list[dict]) -> list[str]:
+    """The (column, seed) pairs ``<folder>/sweep.json`` expected (an RL sweep's manifest, ``sweeps.rl_run``)
+    that have no ok job and no failed ``rl.json`` in their folder (those are listed by :func:`collect`)."""
+    manifest = rl_manifest(folder)
+    ok = {(r["column"], r["seed"]) for r in rows}
+    out = []
+    for e in manifest.get("expected", []):
+        if (e["column"], int(e["seed"])) in ok or (e.get("dir") and (Path(e["dir"]) / "rl.json").exists()):
+            continue
+        out.append(f"{e['column']}, seed {e['seed']}: missing (no rl.json in {e.get('dir', folder)})")
+    return out
+
+
+def write_results(folder: str | Path, out: str | Path | None = None, md_path: str | Path | None = None):
+    """Writes the CSV and the markdown table (failed and missing jobs listed under it); returns
+    (rows, problems, markdown)."""
+    folder = Path(folder)
+    rows, failed = collect(folder)
+    problems = failed + missing(folder, rows)
+    order = rl_manifest(folder).get("columns")
+    if order:  # the sweep's column order
+        rows.sort(key=lambda r: order.index(r["column"]) if r["column"] in order else len(order))
+    out = Path(out or folder / "rl-results.csv")
+    with open(out, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["column", "seed", "split", "metric", "value"])
+        w.writeheader()
+        w.writerows(rows)
+    md = table(rows) if rows else "(no ok jobs)"
+    if problems:
+        md += "\n\nMissing or failed jobs:\n" + "\n".join(f"- {x}" for x in problems)
+    Path(md_path or folder / "rl-results.md").write_text(md + "\n")
+    return rows, problems, md
+
+
 def table(rows: list[dict]) -> str:
     cols = list(dict.fromkeys(r["column"] for r in rows))
     out = ["| column | " + " | ".join(METRICS) + " | seeds |", "|---|" + "---|" * (len(METRICS) + 1)]
@@ -58,19 +101,10 @@ def main(argv=None) -> int:
     folder = Path(args.folder)
     if not folder.is_dir():
         p.error(f"{folder}: no such folder")
-    rows, failed = collect(folder)
-    out = Path(args.out or folder / "rl-results.csv")
-    with open(out, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=["column", "seed", "split", "metric", "value"])
-        w.writeheader()
-        w.writerows(rows)
-    md = table(rows) if rows else "(no ok jobs)"
-    if failed:
-        md += "\n\nFailed jobs:\n" + "\n".join(f"- {x}" for x in failed)
-    Path(args.md or folder / "rl-results.md").write_text(md + "\n")
+    rows, problems, md = write_results(folder, args.out, args.md)
     print(md)
-    print(f"written {out} ({len(rows)} rows)")
-    return 1 if failed else 0
+    print(f"written {args.out or folder / 'rl-results.csv'} ({len(rows)} rows)")
+    return 1 if problems else 0
 
 
 if __name__ == "__main__":

@@ -4,7 +4,9 @@
     make table T=2 PROFILE=cpu SEEDS=0,1,2
 
 The first argument is a sweep definition: a name in ``sweeps/`` (table1..table4, smoke) or a path to a
-yaml file of the same shape. Options (``key=value``; anything else is passed to every job as a Hydra override):
+yaml file of the same shape. A definition with ``kind: rl`` (rl_table2, rl_smoke) is an RL table, run by
+``sweeps.rl_run`` (its own options: see there). Options (``key=value``; anything else is passed to every job
+as a Hydra override):
 
   profile=cpu|paper     per-profile overrides of the definition (default cpu)
   seeds=0,1,2           default: the definition's seeds
@@ -55,13 +57,18 @@ class SweepError(Exception):
     prints one line ``sweeps.run: error: ...`` and exits 2."""
 
 
-def load_definition(name: str) -> dict:
+def definition_path(name: str) -> Path:
     path = Path(name)
     if not (path.suffix in (".yaml", ".yml") and path.exists()):
         path = SWEEPS / f"{name}.yaml"
     if not path.exists():
         known = ", ".join(sorted(p.stem for p in SWEEPS.glob("*.yaml")))
         raise SweepError(f"no sweep definition {name!r} (known: {known}; or a path to a .yaml)")
+    return path
+
+
+def load_definition(name: str) -> dict:
+    path = definition_path(name)
     d = yaml.safe_load(path.read_text())
     for key in ("dataset", "columns", "seeds", "profiles"):
         if key not in d:
@@ -147,7 +154,12 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def sweep(argv: list[str] | None = None) -> int:
-    name, opts, extra = parse_argv(sys.argv[1:] if argv is None else argv)
+    argv = sys.argv[1:] if argv is None else argv
+    name, opts, extra = parse_argv(argv)
+    if (yaml.safe_load(definition_path(name).read_text()) or {}).get("kind") == "rl":  # an RL table: sweeps.rl_run
+        from sweeps.rl_run import rl_sweep
+
+        return rl_sweep(definition_path(name), argv[1:])
     d = load_definition(name)
     profile = opts.get("profile", "cpu")
     if profile not in d["profiles"]:
@@ -251,5 +263,7 @@ def sweep(argv: list[str] | None = None) -> int:
     return 0 if rc == 0 and not summary["failed"] else 1
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+if __name__ == "__main__":  # through the imported module, so that sweeps.rl_run raises this same SweepError
+    from sweeps.run import main as _main
+
+    sys.exit(_main())

@@ -1,0 +1,259 @@
+"""An RL table (a sweep definition with ``kind: rl``, e.g. ``sweeps/rl_table2.yaml``), run by ``sweeps.run``:
+
+    python -m sweeps.run rl_table2 [seeds=0,1,2] [columns=a,b] [total_steps=N] [reuse=DIR] [profile=cpu]
+                                   [jobs=1] [data_root=DIR] [sweep_dir=DIR] [dry_run=true] [srl-rl overrides ...]
+    make rl-table
+
+Options (``key=value``; anything else is an srl-rl Hydra override given to every job):
+
+  seeds=0,1,2       default: the definition's seeds
+  columns=a,b       a subset of the definition's columns (its order is kept)
+  total_steps=N     the PPO budget of every job (default: the definition's ``total_steps``)
+  reuse=DIR         a results sweep folder of the representations' sweep (``python -m sweeps.run table2``):
+                    the learned columns' encoders are its srl-train runs of the same seed; refused (exit 2)
+                    when a needed (column, seed) has no ok run there
+  profile=cpu       stage 1's profile (without reuse)
+  jobs=1            srl-rl jobs at once (each already runs n_envs=2 env processes: keep 1 on 2 cores)
+  data_root=DIR     where stage 1's datasets live
+  sweep_dir=DIR     the sweep folder (default multirun/<name>-<timestamp>)
+  dry_run=true      write sweep.json and print the jobs, launch nothing
+
+Stage 1 (only when a column has ``obs: learned``): without ``reuse``, the representations' sweep
+``python -m sweeps.run <representations.sweep> columns=<train columns> seeds=<seeds>`` trains them into
+``<sweep dir>/representations`` (skipped when that folder already holds every needed ok run: a rerun into
+the same ``sweep_dir`` resumes). Stage 2: one ``srl-rl`` job per column x seed in ``<i>_<column>_s<seed>``
+(its output in ``job.log``; a job whose folder already has an ok ``rl.json`` with the same overrides is kept).
+Then ``sweeps.collect_rl`` writes ``rl-results.csv`` / ``rl-results.md`` and ``sweeps.rl_figures``
+``rl-learning_curves.png``. Progress lines start with ``[rl-sweep]``. Exit status 1 when any expected job is
+missing or failed (stage 1 included), 2 for the user's mistakes (one line).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from datetime import datetime
+from pathlib import Path
+
+import yaml
+
+from sweeps.run import CONF, ROOT, SweepError
+
+OPTIONS = ("seeds", "columns", "total_steps", "reuse", "profile", "jobs", "data_root", "sweep_dir", "dry_run")
+
+
+def say(msg: str) -> None:
+    print(f"[rl-sweep] {msg}", flush=True)
+
+
+def load(path: Path) -> dict:
+    d = yaml.safe_load(path.read_text())
+    for key in ("env", "columns", "seeds", "total_steps"):
+        if key not in d:
+            raise SweepError(f"{path}: missing key {key!r}")
+    d.setdefault("name", path.stem)
+    d.setdefault("overrides", [])
+    if not (CONF / "env" / f"{d['env']}.yaml").exists():
+        raise SweepError(f"{path}: env {d['env']!r} has no conf/env/{d['env']}.yaml")
+    for c in d["columns"]:
+        c.setdefault("overrides", [])
+        if not (CONF / "obs" / f"{c.get('obs')}.yaml").exists():
+            raise SweepError(f"{path}: column {c.get('column')!r}: obs {c.get('obs')!r} has no conf/obs/ file")
+        if (c["obs"] == "learned") != bool(c.get("train")):
+            raise SweepError(f"{path}: column {c['column']!r}: obs=learned needs train=<column of "
+                             f"the representations' sweep>, and only obs=learned takes one")
+    if any(c["obs"] == "learned" for c in d["columns"]) and not (d.get("representations") or {}).get("sweep"):
+        raise SweepError(f"{path}: learned columns need representations.sweep (e.g. table2)")
+    d["path"] = str(path)
+    return d
+
+
+def parse(argv: list[str]) -> tuple[dict, list[str]]:
+    opts, extra = {}, []
+    for a in argv:
+        key, sep, value = a.partition("=")
+        if sep and key in OPTIONS:
+            opts[key] = value
+        else:
+            extra.append(a)
+    return opts, extra
+
+
+def find_runs(folder: Path, needed: list[tuple[str, int]]) -> tuple[dict, list[tuple[str, int]]]:
+    """({(train column, seed): run folder} of the ok srl-train runs under ``folder``, the needed ones missing)."""
+    from sweeps.collect import find_jobs
+
+    ok = {(j["column"], j["seed"]): Path(j["dir"]) for j in find_jobs(folder) if j["status"] == "ok"}
+    return ok, [k for k in needed if k not in ok]
+
+
+def stage1_command(d: dict, folder: Path, needed: list[tuple[str, int]], profile: str,
+                   data_root: str | None) -> list[str]:
+    """The representations' sweep (``python -m sweeps.run <representations.sweep> ...``) into ``folder``."""
+    cols = list(dict.fromkeys(c for c, _ in needed))
+    seeds = sorted({s for _, s in needed})
+    cmd = [sys.executable, "-m", "sweeps.run", str(d["representations"]["sweep"]), f"columns={','.join(cols)}",
+           f"seeds={','.join(map(str, seeds))}", f"profile={profile}", f"sweep_dir={folder}",
+           *d["representations"].get("overrides", [])]
+    return cmd + ([f"data_root={data_root}"] if data_root else [])
+
+
+def job_overrides(d: dict, col: dict, seed: int, total: int, run: Path | None, extra: list[str]) -> list[str]:
+    return [f"env={d['env']}", f"obs={col['obs']}", *([f"run={run}"] if run else []), f"seed={seed}",
+            f"total_steps={total}", f"column={col['column']}", "progress_bar=false", *d["overrides"],
+            *col["overrides"], *extra]
+
+
+def _done(job: dict) -> bool:
+    """The job's folder already holds an ok rl.json of exactly these overrides (a resumed sweep)."""
+    rl, ov = Path(job["dir"]) / "rl.json", Path(job["dir"]) / ".hydra" / "overrides.yaml"
+    try:
+        return (json.loads(rl.read_text()).get("status") == "ok" and
+                yaml.safe_load(ov.read_text()) == job["overrides"])
+    except (OSError, ValueError):
+        return False
+
+
+def run_job(job: dict, i: int, n: int) -> str:
+    """One srl-rl job as a subprocess; a job that wrote no rl.json (a refused config, a crash before the job
+    started) gets a failed one with the last line of its output. Returns ok | failed."""
+    label, out = f"{job['column']} seed {job['seed']}", Path(job["dir"])
+    if _done(job):
+        say(f"job {i}/{n} already done: {label} ({out})")
+        return "ok"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "rl.json").unlink(missing_ok=True)
+    say(f"job {i}/{n} started: {label} -> {out}")
+    t0 = time.time()
+    cmd = [sys.executable, "-m", "srl.rl.cli", *job["overrides"], f"hydra.run.dir={out}"]
+    with open(out / "job.log", "w") as log:
+        rc = subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1")).returncode
+    lines = (out / "job.log").read_text(errors="replace").strip().splitlines()
+    try:
+        rl = json.loads((out / "rl.json").read_text())
+    except (OSError, ValueError):
+        rl = {"status": "failed", "error": f"srl-rl exited with {rc}: {lines[-1] if lines else 'no output'}",
+              "column": job["column"], "seed": job["seed"], "wall_time_s": round(time.time() - t0, 2)}
+        (out / "rl.json").write_text(json.dumps(rl, indent=2))
+    if rl.get("status") == "ok" and rc == 0:
+        say(f"job {i}/{n} ok: {label}: success rate {rl['success_rate']:.2f}, mean return {rl['mean_return']:.1f} "
+            f"({rl['budget']['steps_done']} steps, {rl['steps_per_s']:.0f} steps/s, {time.time() - t0:.0f} s)")
+        return "ok"
+    say(f"job {i}/{n} FAILED: {label}: {rl.get('error')} (see {out / 'job.log'})")
+    return "failed"
+
+
+def rl_sweep(path: Path, argv: list[str]) -> int:
+    d = load(path)
+    opts, extra = parse(argv)
+    seeds = [int(s) for s in (opts["seeds"].split(",") if opts.get("seeds") else d["seeds"])]
+    columns = d["columns"]
+    if opts.get("columns"):
+        wanted = opts["columns"].split(",")
+        unknown = set(wanted) - {c["column"] for c in columns}
+        if unknown:
+            raise SweepError(f"columns not in {d['name']}: {', '.join(sorted(unknown))}")
+        columns = [c for c in columns if c["column"] in wanted]
+    try:
+        total, jobs = int(opts.get("total_steps", d["total_steps"])), int(opts.get("jobs", 1))
+    except ValueError as e:
+        raise SweepError(f"total_steps and jobs must be integers ({e})") from None
+    if total < 1 or jobs < 1:
+        raise SweepError("total_steps and jobs must be >= 1")
+    dry = opts.get("dry_run", "false").lower() in ("1", "true", "yes")
+    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
+    sweep_dir = Path(opts.get("sweep_dir") or ROOT / "multirun" / f"{d['name']}-{stamp}").resolve()
+    needed = list(dict.fromkeys((c["train"], s) for c in columns if c["obs"] == "learned" for s in seeds))
+    runs: dict = {}
+    reps = Path(opts["reuse"]).resolve() if opts.get("reuse") else sweep_dir / "representations"
+    if opts.get("reuse") and needed:  # refused before any work
+        if not reps.is_dir():
+            raise SweepError(f"reuse={opts['reuse']}: no such folder")
+        runs, missing = find_runs(reps, needed)
+        if missing:
+            raise SweepError(f"reuse={opts['reuse']}: no ok srl-train run of "
+                             f"{', '.join(f'{c} seed {s}' for c, s in missing)} in that folder")
+
+    expected = [{"column": c["column"], "seed": s, "obs": c["obs"], "train": c.get("train"),
+                 "dir": str(sweep_dir / f"{i * len(seeds) + k}_{c['column']}_s{s}")}
+                for i, c in enumerate(columns) for k, s in enumerate(seeds)]
+    manifest = {"name": d["name"], "kind": "rl", "env": d["env"], "definition": d["path"], "total_steps": total,
+                "columns": [c["column"] for c in columns], "seeds": seeds, "expected": expected,
+                "representations": {"folder": str(reps), "reused": bool(opts.get("reuse")),
+                                    "needed": [{"column": c, "seed": s} for c, s in needed]},
+                "jobs": jobs, "extra": extra, "cwd": os.getcwd(),
+                "started": datetime.now().isoformat(timespec="seconds")}
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+
+    def write():
+        (sweep_dir / "sweep.json").write_text(json.dumps(manifest, indent=2))
+
+    write()
+    say(f"{d['name']} (env {d['env']}): {len(columns)} columns x {len(seeds)} seeds = {len(expected)} srl-rl jobs "
+        f"of {total} steps, {jobs} at a time; folder {sweep_dir}")
+    stage1 = stage1_command(d, reps, needed, opts.get("profile", "cpu"), opts.get("data_root")) if needed else []
+    if needed:
+        say(f"representations ({', '.join(f'{c} s{s}' for c, s in needed)}): "
+            + (f"reused from {reps}" if opts.get("reuse") else
+               f"stage 1 trains them into {reps}: python {shlex.join(stage1[1:])}"))
+        if not opts.get("reuse"):
+            manifest["representations"]["command"] = "python " + shlex.join(stage1[1:])
+            write()
+    if dry:
+        for j in expected:
+            run = runs.get((j["train"], j["seed"])) if j["train"] else None
+            shown = f"run=<{j['train']} seed {j['seed']}>" if j["train"] and not run else ""
+            ov = job_overrides(d, next(c for c in columns if c["column"] == j["column"]), j["seed"], total, run, extra)
+            say(f"job {Path(j['dir']).name}: srl-rl {shlex.join(ov)} {shown}".rstrip())
+        return 0
+
+    t0 = time.time()
+    if needed and not opts.get("reuse"):
+        runs, missing = find_runs(reps, needed) if reps.is_dir() else ({}, needed)
+        if missing:
+            say("stage 1: training the representations")
+            rc = subprocess.run(stage1, cwd=ROOT, env=dict(os.environ, PYTHONUNBUFFERED="1")).returncode
+            runs, missing = find_runs(reps, needed)
+            manifest["representations"]["returncode"] = rc
+        else:
+            say(f"stage 1: every needed run is already in {reps}")
+        for c, s in missing:
+            say(f"stage 1: no ok srl-train run of {c} seed {s}: its RL jobs are skipped (failed)")
+    manifest["representations"]["runs"] = {f"{c}_s{s}": str(p) for (c, s), p in runs.items() if (c, s) in needed}
+    todo = []
+    for j in expected:
+        col = next(c for c in columns if c["column"] == j["column"])
+        run = runs.get((j["train"], j["seed"])) if j["train"] else None
+        j["overrides"] = job_overrides(d, col, j["seed"], total, run, extra)
+        if j["train"] and run is None:
+            Path(j["dir"]).mkdir(parents=True, exist_ok=True)
+            (Path(j["dir"]) / "rl.json").write_text(json.dumps({
+                "status": "failed", "column": j["column"], "seed": j["seed"],
+                "error": f"stage 1 gave no ok srl-train run of {j['train']} seed {j['seed']} (see {reps})"}))
+        else:
+            todo.append(j)
+    write()
+    say(f"stage 2: {len(todo)} srl-rl jobs")
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        list(pool.map(lambda ij: run_job(ij[1], ij[0] + 1, len(todo)), enumerate(todo)))
+    manifest.update(finished=datetime.now().isoformat(timespec="seconds"),
+                    wall_time_s=round(time.time() - t0, 1))
+    write()
+
+    from sweeps.collect_rl import write_results
+    from sweeps.rl_figures import sweep_figure
+
+    rows, problems, md = write_results(sweep_dir)
+    print(md)
+    fig = sweep_figure(sweep_dir, order=[c["column"] for c in columns], title=f"{d['name']}: env {d['env']}")
+    ok = len({(r["column"], r["seed"]) for r in rows})
+    say(f"{ok}/{len(expected)} jobs ok in {time.time() - t0:.0f} s; {sweep_dir / 'rl-results.md'}, "
+        f"{sweep_dir / 'rl-results.csv'}{f', {fig}' if fig else ''}")
+    rc1 = manifest["representations"].get("returncode", 0)
+    return 0 if not problems and not rc1 else 1

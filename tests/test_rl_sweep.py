@@ -1,0 +1,155 @@
+"""The RL table sweep (``python -m sweeps.run rl_table2``, ``sweeps/rl_run.py``) through the real CLI: the dry
+run's job list and manifest, a bad ``reuse=`` refused with one line, a failing job listed (exit 1), and the
+smoke RL sweep end to end (stage 1 trains the learned column's representation, then the srl-rl jobs, the
+collected CSV and the learning-curve figure), then a second sweep reusing its representations."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = ["env.max_steps=8", "ppo.n_steps=32", "ppo.batch_size=64", "ppo.n_epochs=2", "eval.episodes=2"]
+
+
+def _sweep(args: list[str], timeout: int = 600) -> subprocess.CompletedProcess:
+    env = dict(os.environ, OMP_NUM_THREADS="1", WANDB_MODE="offline", PYTHONWARNINGS="ignore")
+    return subprocess.run([sys.executable, "-m", "sweeps.run", *args], cwd=ROOT, env=env, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def _csv(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_dry_run_lists_the_jobs_and_writes_the_manifest(tmp_path):
+    p = _sweep(["rl_table2", f"sweep_dir={tmp_path}", "dry_run=true"])
+    assert p.returncode == 0, p.stderr
+    m = json.loads((tmp_path / "sweep.json").read_text())
+    cols = ["ground_truth", "priors5", "autoencoder", "pixels", "random"]
+    assert m["kind"] == "rl" and m["env"] == "static_button_distractors" and m["total_steps"] == 60000
+    assert m["columns"] == cols and m["seeds"] == [0, 1, 2]
+    assert [(e["column"], e["seed"]) for e in m["expected"]] == [(c, s) for c in cols for s in range(3)]
+    assert {(n["column"], n["seed"]) for n in m["representations"]["needed"]} == \
+        {(c, s) for c in ("priors5_freeze3", "autoencoder") for s in range(3)}
+    assert "python -m sweeps.run table2 columns=priors5_freeze3,autoencoder seeds=0,1,2" in \
+        m["representations"]["command"]
+    jobs = [x for x in p.stdout.splitlines() if x.startswith("[rl-sweep] job ")]
+    assert len(jobs) == 15
+    assert "obs=learned" in jobs[3] and "column=priors5" in jobs[3] and "run=<priors5_freeze3 seed 0>" in jobs[3]
+    assert "obs=pixels" in jobs[9] and "seed=0" in jobs[9] and "total_steps=60000" in jobs[9]
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["sweep.json"]  # nothing launched
+
+    sub = tmp_path / "sub"
+    p = _sweep(["rl_table2", f"sweep_dir={sub}", "dry_run=true", "seeds=4", "columns=random,ground_truth",
+                "total_steps=1000", "ppo.n_steps=64"])
+    assert p.returncode == 0, p.stderr
+    m = json.loads((sub / "sweep.json").read_text())
+    assert [(e["column"], e["seed"]) for e in m["expected"]] == [("ground_truth", 4), ("random", 4)]
+    assert m["representations"]["needed"] == [] and "stage 1" not in p.stdout
+    assert all("total_steps=1000" in x and "ppo.n_steps=64" in x for x in p.stdout.splitlines() if " job " in x)
+
+
+@pytest.mark.parametrize("case", ["empty", "nowhere", "column"])
+def test_a_bad_reuse_or_column_is_one_line_and_exit_2(case, tmp_path):
+    (tmp_path / "empty").mkdir()
+    arg = {"empty": f"reuse={tmp_path / 'empty'}", "nowhere": f"reuse={tmp_path / 'nowhere'}",
+           "column": "columns=ground_truth,nope"}[case]
+    p = _sweep(["rl_table2", arg, f"sweep_dir={tmp_path / 'sweep'}"], timeout=120)
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("sweeps.run: error: "), p.stderr
+    expect = {"empty": "no ok srl-train run of priors5_freeze3 seed 0", "nowhere": "no such folder",
+              "column": "columns not in rl_table2: nope"}[case]
+    assert expect in lines[0]
+    assert not (tmp_path / "sweep").exists()  # refused before any work
+
+
+def test_a_failing_job_is_listed_and_the_others_run(tmp_path):
+    definition = tmp_path / "broken_rl.yaml"
+    definition.write_text(yaml.safe_dump({
+        "name": "broken_rl", "kind": "rl", "env": "static_button_distractors", "total_steps": 128, "seeds": [0],
+        "columns": [{"column": "ground_truth", "obs": "ground_truth"},
+                    {"column": "random", "obs": "random", "overrides": ["n_envs=0"]}],  # refused by srl-rl
+        "overrides": TINY}))
+    sweep = tmp_path / "sweep"
+    p = _sweep([str(definition), f"sweep_dir={sweep}"])
+    assert p.returncode == 1, p.stdout[-3000:] + p.stderr[-3000:]
+    assert "[rl-sweep] job 1/2 ok: ground_truth seed 0" in p.stdout
+    assert "[rl-sweep] job 2/2 FAILED: random seed 0: srl-rl exited with 2: srl-rl: error: n_envs" in p.stdout
+    rows = _csv(sweep / "rl-results.csv")
+    assert [(r["column"], r["metric"]) for r in rows] == [("ground_truth", "success_rate"),
+                                                          ("ground_truth", "mean_return")]
+    md = (sweep / "rl-results.md").read_text()
+    assert "Missing or failed jobs" in md and "1_random_s0: srl-rl exited with 2" in md
+    assert (sweep / "rl-learning_curves.png").stat().st_size > 10_000
+    # an expected job that left no rl.json at all is listed as missing by the collector
+    (sweep / "0_ground_truth_s0" / "rl.json").unlink()
+    c = subprocess.run([sys.executable, "-m", "sweeps.collect_rl", str(sweep)], cwd=ROOT, capture_output=True,
+                       text=True)
+    assert c.returncode == 1
+    assert "ground_truth, seed 0: missing (no rl.json in" in (sweep / "rl-results.md").read_text()
+
+
+def test_figure_prefers_the_evaluation_curve(tmp_path):
+    from sweeps.rl_figures import curves, ok_jobs, sweep_figure
+
+    for col, seed, succ in (("ground_truth", 0, 0.8), ("ground_truth", 1, 1.0), ("random", 0, 0.0)):
+        d = tmp_path / f"{col}_{seed}"
+        d.mkdir()
+        curve = [{"steps": 100, "success_rate": succ / 2, "mean_return": 1.0},
+                 {"steps": 200, "success_rate": succ, "mean_return": 2.0}]
+        (d / "rl.json").write_text(json.dumps({"status": "ok", "column": col, "seed": seed, "success_rate": succ,
+                                               "mean_return": 2.0, "curve": curve,
+                                               "budget": {"steps_done": 200}}))
+    data, source = curves(ok_jobs(tmp_path))
+    assert source == "eval" and set(data["ground_truth"]) == {0, 1}
+    assert data["random"][0][-1]["success_rate"] == 0.0
+    out = sweep_figure(tmp_path, order=["random", "ground_truth"])
+    assert out == tmp_path / "rl-learning_curves.png" and out.stat().st_size > 10_000
+    (tmp_path / "random_0" / "rl.json").write_text(json.dumps({"status": "ok", "column": "random", "seed": 0,
+                                                               "curve": [], "budget": {"steps_done": 200}}))
+    data, source = curves(ok_jobs(tmp_path))  # a job without a curve: the rollouts' logs, none here
+    assert source == "rollout" and data == {}
+
+
+@pytest.mark.slow
+def test_smoke_rl_sweep_end_to_end_then_reuse(data_root, tiny_button_dir, tmp_path):
+    sweep = tmp_path / "sweep"
+    p = _sweep(["rl_smoke", f"data_root={data_root}", f"sweep_dir={sweep}"])
+    assert p.returncode == 0, p.stdout[-4000:] + p.stderr[-4000:]
+    out = p.stdout
+    assert "[rl-sweep] stage 1: training the representations" in out and "[sweep] 1/1 finished" in out
+    assert out.index("[rl-sweep] stage 2: 3 srl-rl jobs") < out.index("[rl-sweep] job 3/3 ok: random seed 0")
+    rows = _csv(sweep / "rl-results.csv")
+    assert [(r["column"], r["seed"], r["split"], r["metric"]) for r in rows] == [
+        (c, "0", "eval", m) for c in ("ground_truth", "priors5", "random") for m in ("success_rate", "mean_return")]
+    for r in rows:
+        v = float(r["value"])
+        assert (0 <= v <= 1) if r["metric"] == "success_rate" else (-8 <= v <= 8)  # 8-step episodes
+    assert (sweep / "rl-learning_curves.png").stat().st_size > 10_000
+    priors = json.loads((sweep / "1_priors5_s0" / "rl.json").read_text())
+    assert priors["obs"]["run"]["method"] == "priors" and priors["budget"]["steps_done"] == 256
+    assert Path(priors["env"]["run"]).parent == sweep / "representations"
+    m = json.loads((sweep / "sweep.json").read_text())
+    assert m["representations"]["returncode"] == 0 and "finished" in m
+
+    again = _sweep(["rl_smoke", f"data_root={data_root}", f"sweep_dir={sweep}"])  # resumes: nothing to redo
+    assert again.returncode == 0 and again.stdout.count("already done") == 3
+    assert "every needed run is already in" in again.stdout
+
+    reused = tmp_path / "reused"
+    p = _sweep(["rl_smoke", "columns=priors5", f"reuse={sweep / 'representations'}", f"sweep_dir={reused}"])
+    assert p.returncode == 0, p.stdout[-4000:] + p.stderr[-4000:]
+    assert "reused from" in p.stdout and not (reused / "representations").exists()
+    rl = json.loads((reused / "0_priors5_s0" / "rl.json").read_text())
+    assert rl["env"]["run"] == priors["env"]["run"]
+    assert rl["success_rate"] == priors["success_rate"] and rl["mean_return"] == priors["mean_return"]  # seeded
