@@ -10,7 +10,7 @@ SEEDS  ?= 0,1,2
 PORT   ?= 6006
 
 .PHONY: install lock run test test-slow lint bench-sim bench bench-metrics bench-models bench-loop bench-cache \
-	bench-growth bench-sweep bench-gpu table smoke dashboard clean
+	bench-growth bench-sweep bench-gpu table rl-table smoke dashboard clean
 
 install: $(STAMP)
 
@@ -86,6 +86,10 @@ bench: bench-sim bench-metrics bench-models bench-loop bench-cache bench-growth
 # Regenerate a paper table: make table T=3 PROFILE=cpu SEEDS=0,1,2
 table: $(STAMP)
 	$(BIN)/python -m sweeps.run table$(T) profile=$(PROFILE) seeds=$(SEEDS)
+
+# The RL table on dataset 2 (docs/rl.md): make rl-table [SEEDS=0,1,2] [REUSE=<table2 sweep folder>] [STEPS=60000]
+rl-table: $(STAMP)
+	$(BIN)/python -m sweeps.run rl_table2 seeds=$(SEEDS) $(if $(REUSE),reuse=$(REUSE)) $(if $(STEPS),total_steps=$(STEPS))
 
 # Local dashboard (TensorBoard) on the run folders of outputs/ and multirun/ (runs trained with logger=tensorboard
 # or logger=both): make dashboard [PORT=6006]; served on localhost only.
