@@ -12,8 +12,10 @@ total_steps: 100000    # PPO budget in environment steps (all envs together)
 seed: 0                # PPO and training-env seed (env i of the vector starts from seed 1000*seed + i)
 n_envs: 2              # parallel environments
 vec_env: subproc       # subproc (one process per env) | dummy (all in this process)
-threads: 1             # torch threads of this process (the PPO updates)
-env_threads: 1         # torch threads of each env worker (the frozen encoder)
+threads: 1             # torch threads of this process (the PPO updates; the frozen encoder with encode=main)
+env_threads: 1         # torch threads of each env worker (the frozen encoder with encode=worker)
+encode: main           # obs=learned/random: main (the envs' frames as one batch in this process; measured
+                       # faster, docs/rl.md) | worker (each env worker encodes its own frame)
 normalize_obs: true    # running mean/std of the (non-pixel) observations (VecNormalize), frozen for evaluation
 progress_bar: true
 ppo:                   # stable_baselines3.PPO keyword arguments

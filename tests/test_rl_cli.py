@@ -58,6 +58,7 @@ def test_tiny_run_per_obs_type(obs, extra, tmp_path):
     assert f"[srl-rl] {obs} on static_button_distractors: success rate" in res.stdout
     rl = _check(out, obs)
     assert rl["normalize_obs"] == (obs != "pixels") and rl["column"] == obs
+    assert rl["encode"] == ("main" if obs == "random" else None)  # where the frozen encoder ran (default main)
 
 
 def _train_run(overrides: list[str], out: Path) -> Path:
@@ -83,7 +84,7 @@ def test_tiny_run_on_a_learned_encoder(priors_run, tmp_path):
     assert res.returncode == 0, res.stderr[-3000:]
     rl = _check(out, "learned")
     assert rl["obs"]["run"]["method"] == "priors" and rl["env"]["run"] == str(priors_run)
-    assert rl["column"] == "priors5"
+    assert rl["column"] == "priors5" and rl["encode"] == "main"
 
 
 def test_an_untrained_runs_encoder_is_rebuilt_exactly(tiny_button_dir, tmp_path):

@@ -31,7 +31,7 @@ def test_obs_options_are_the_known_types(obs):
 
 
 def test_bad_values_name_their_key(tmp_path):
-    for overrides, key in [(["total_steps=0"], "total_steps"), (["n_envs=0"], "n_envs"),
+    for overrides, key in [(["total_steps=0"], "total_steps"), (["n_envs=0"], "n_envs"), (["encode=gpu"], "encode"),
                            ([f"run={tmp_path}"], "run"), (["obs=learned"], "run")]:
         with pytest.raises(RLConfigError, match=f"^{key}"):
             build_spec(compose_train(overrides, name="rl"))

@@ -4,6 +4,7 @@
 - :mod:`srl.rl.observations`: what the policy sees (ground truth, a frozen encoder's state, pixels);
 - :mod:`srl.rl.encoders`: the frozen encoders (a run folder's, a random one);
 - :mod:`srl.rl.envs`: the vectorised environment the job trains on;
+- :mod:`srl.rl.vec_encode`: the frozen encoder on the whole vector's frames in the main process (``encode=main``);
 - :mod:`srl.rl.evaluation`: the fixed evaluation episodes;
 - :mod:`srl.rl.job`: one RL job (``run(cfg)``), writing ``rl.json``;
 - :mod:`srl.rl.cli`: the ``srl-rl`` entry point (Hydra; nothing imports it);

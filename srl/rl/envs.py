@@ -1,5 +1,6 @@
 """The environments the RL job trains and evaluates on, built from a plain, picklable ``spec`` dict (so that
-every ``SubprocVecEnv`` worker builds its own scene and loads its own copy of the frozen encoder).
+every ``SubprocVecEnv`` worker builds its own scene and, with ``encode=worker``, loads its own copy of the frozen
+encoder).
 
 ``spec`` keys: ``scene``, ``image_size``, ``max_steps``, ``success``, ``obs`` (ground_truth | learned |
 pixels | random), ``state_dim``, ``run`` (learned: the run folder), ``random`` (random: backbone, state_dim,
@@ -9,6 +10,8 @@ seed), ``threads`` (torch threads per worker).
 from __future__ import annotations
 
 OBS_TYPES = ("ground_truth", "learned", "pixels", "random")
+ENCODED = ("learned", "random")  # the obs types with a frozen encoder
+ENCODE = ("worker", "main")      # where that encoder runs (make_vec_env)
 
 
 def make_env(spec: dict):
@@ -27,16 +30,21 @@ def make_env(spec: dict):
         return GroundTruthObservation(env, int(spec["state_dim"]))
     if obs == "pixels":
         return env
+    return EncoderObservation(env, make_encoder(spec))
+
+
+def make_encoder(spec: dict):
+    """The frozen encoder of an ``obs=learned`` (the run folder's) or ``obs=random`` spec."""
+    obs = spec["obs"]
     if obs == "learned":
         from srl.rl.encoders import load_learned
 
-        return EncoderObservation(env, load_learned(spec["run"]))
+        return load_learned(spec["run"])
     if obs == "random":
         from srl.rl.encoders import random_encoder
 
         r = spec["random"]
-        return EncoderObservation(env, random_encoder(r["backbone"], int(r["state_dim"]), int(spec["image_size"]),
-                                                      int(r["seed"])))
+        return random_encoder(r["backbone"], int(r["state_dim"]), int(spec["image_size"]), int(r["seed"]))
     raise ValueError(f"obs.name: unknown observation {obs!r}; expected one of {', '.join(OBS_TYPES)}")
 
 
@@ -50,14 +58,25 @@ class _EnvFn:
         return make_env(self.spec)
 
 
-def make_vec_env(spec: dict, n_envs: int, seed: int, kind: str = "subproc"):
+def make_vec_env(spec: dict, n_envs: int, seed: int, kind: str = "subproc", encode: str = "main"):
     """``n_envs`` task envs in a ``SubprocVecEnv`` (``kind="subproc"``) or ``DummyVecEnv`` (``"dummy"``), with
-    ``VecMonitor`` (episode returns for the logged return curve). Env ``i`` is seeded ``seed + i``."""
+    ``VecMonitor`` (episode returns for the logged return curve). Env ``i`` is seeded ``seed + i``.
+    ``encode`` (obs learned/random only): ``worker`` — each env applies the frozen encoder to its own frame;
+    ``main`` — the envs return frames and :class:`srl.rl.vec_encode.VecEncode` encodes them in this process as
+    one batch per step."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
     if kind not in ("subproc", "dummy"):
         raise ValueError(f"vec_env: expected subproc or dummy, got {kind!r}")
-    fns = [_EnvFn(spec) for _ in range(int(n_envs))]
+    if encode not in ENCODE:
+        raise ValueError(f"encode: expected {' or '.join(ENCODE)}, got {encode!r}")
+    in_main = encode == "main" and spec["obs"] in ENCODED
+    fns = [_EnvFn({**spec, "obs": "pixels"} if in_main else spec) for _ in range(int(n_envs))]
     venv = SubprocVecEnv(fns, start_method="forkserver") if kind == "subproc" else DummyVecEnv(fns)
     venv.seed(int(seed))
-    return VecMonitor(venv, info_keywords=("is_success", "touched_any"))
+    venv = VecMonitor(venv, info_keywords=("is_success", "touched_any"))
+    if in_main:
+        from srl.rl.vec_encode import VecEncode
+
+        venv = VecEncode(venv, make_encoder(spec))
+    return venv

@@ -6,7 +6,8 @@ fixed evaluation; writes into the run folder (``cfg.run_dir``):
   ``curve`` (the same evaluation every ``eval.every_steps`` steps during training, when set; PPO's
   learning rate is constant, so a point at ``n`` steps, taken after the update on those steps, is what a
   run with ``total_steps=n`` reports), the budget (``total_steps`` asked, ``steps_done``), the env, obs and PPO
-  settings, ``train_wall_s``, ``wall_time_s`` and ``steps_per_s``; on failure ``status: failed`` and ``error``;
+  settings (``encode``: where the frozen encoder ran), ``train_wall_s``, ``wall_time_s`` and ``steps_per_s``;
+  on failure ``status: failed`` and ``error``;
 - ``logs/progress.csv`` and ``logs/events.out.tfevents.*``: the return curve (``rollout/ep_rew_mean``,
   ``rollout/success_rate``) and PPO's losses, per update;
 - ``model.zip`` (the policy) and ``vecnormalize.pkl`` (observation statistics, when normalised).
@@ -20,7 +21,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from srl.rl.envs import OBS_TYPES, make_vec_env
+from srl.rl.envs import ENCODE, OBS_TYPES, make_vec_env
 from srl.rl.evaluation import evaluate_policy
 
 
@@ -39,6 +40,8 @@ def build_spec(cfg: DictConfig) -> tuple[dict, dict | None]:
         raise RLConfigError(f"total_steps: must be >= 1, got {cfg.total_steps}")
     if int(cfg.n_envs) < 1:
         raise RLConfigError(f"n_envs: must be >= 1, got {cfg.n_envs}")
+    if str(cfg.encode) not in ENCODE:
+        raise RLConfigError(f"encode: expected {' or '.join(ENCODE)}, got {cfg.encode!r}")
     spec = {"scene": str(cfg.env.scene), "image_size": int(cfg.env.image_size), "max_steps": int(cfg.env.max_steps),
             "success": str(cfg.env.success), "obs": obs, "state_dim": int(cfg.env.state_dim),
             "threads": int(cfg.env_threads)}
@@ -96,7 +99,8 @@ def run(cfg: DictConfig) -> dict:
         run_dir.mkdir(parents=True, exist_ok=True)
         torch.set_num_threads(int(cfg.threads))
         set_random_seed(int(cfg.seed))
-        venv = make_vec_env(spec, int(cfg.n_envs), seed=1000 * int(cfg.seed), kind=str(cfg.vec_env))
+        venv = make_vec_env(spec, int(cfg.n_envs), seed=1000 * int(cfg.seed), kind=str(cfg.vec_env),
+                            encode=str(cfg.encode))
         normalize = None
         if bool(cfg.normalize_obs) and spec["obs"] != "pixels":
             venv = normalize = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0)
@@ -127,7 +131,8 @@ def run(cfg: DictConfig) -> dict:
                "budget": {"total_steps": int(cfg.total_steps), "steps_done": int(model.num_timesteps)},
                "env": {"name": str(cfg.env.name), **{k: v for k, v in spec.items() if k not in ("obs", "random")}},
                "obs": {"name": spec["obs"], "policy": str(cfg.obs.policy), "run": info, "random": spec.get("random")},
-               "seed": int(cfg.seed), "n_envs": int(cfg.n_envs), "vec_env": str(cfg.vec_env), "ppo": ppo,
+               "seed": int(cfg.seed), "n_envs": int(cfg.n_envs), "vec_env": str(cfg.vec_env),
+               "encode": str(cfg.encode) if spec["obs"] in ("learned", "random") else None, "ppo": ppo,
                "normalize_obs": normalize is not None, "train_wall_s": round(train_wall, 2),
                "steps_per_s": round(model.num_timesteps / max(train_wall, 1e-9), 1),
                "wall_time_s": round(time.time() - t0, 2)}
