@@ -51,3 +51,24 @@ def test_pixels_and_ground_truth_ignore_encode():
         venv.close()
     with pytest.raises(ValueError, match="^encode"):
         make_vec_env(SPEC, 1, seed=0, kind="dummy", encode="gpu")
+
+
+def test_throughput_cli_compares_the_three_vectors():
+    """``python -m srl.rl.throughput --vec 2`` (an entry point: run, not imported) reports bare, worker and main."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    p = subprocess.run([sys.executable, "-m", "srl.rl.throughput", "--vec", "2", "--steps", "5", "--rounds", "2"],
+                       cwd=root, capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, PYTHONPATH=str(root)))
+    assert p.returncode == 0, p.stderr[-2000:]
+    out = json.loads(p.stdout.strip().splitlines()[-1])
+    assert out["n_envs"] == 2 and out["rounds"] == 2
+    for k in ("bare", "worker", "main"):
+        assert out[f"{k}_steps_per_s"] > 0
+    for k in ("worker", "main"):
+        assert len(out[f"{k}_ratios"]) == 2 and out[f"{k}_ratio_median"] > 0
