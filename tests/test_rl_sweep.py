@@ -153,3 +153,10 @@ def test_smoke_rl_sweep_end_to_end_then_reuse(data_root, tiny_button_dir, tmp_pa
     rl = json.loads((reused / "0_priors5_s0" / "rl.json").read_text())
     assert rl["env"]["run"] == priors["env"]["run"]
     assert rl["success_rate"] == priors["success_rate"] and rl["mean_return"] == priors["mean_return"]  # seeded
+
+
+def test_the_sweep_side_imports_no_torch():
+    code = ("import sys, sweeps.run, sweeps.rl_run, sweeps.rl_figures, sweeps.collect_rl; "
+            "heavy = {'torch', 'lightning', 'stable_baselines3'} & set(sys.modules); assert not heavy, heavy")
+    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
