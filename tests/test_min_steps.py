@@ -11,7 +11,7 @@ from srl.training import run
 
 
 def test_resolve_epochs():
-    assert resolve_epochs(15, 3000, 43) == 70          # dataset 1: 645 steps in 15 epochs -> 70 epochs
+    assert resolve_epochs(15, 3000, 39) == 77          # dataset 1: 585 steps in 15 epochs -> 77 epochs
     assert resolve_epochs(15, 3000, 189) == 16         # dataset 2
     assert resolve_epochs(15, 3000, 210) == 15         # dataset 3: already 3150 steps
     assert resolve_epochs(15, 3000, 200) == 15         # exactly 3000
