@@ -6,7 +6,8 @@ STAMP  := $(VENV)/.installed-stamp
 LOCK   := requirements.lock
 T      ?= 2
 PROFILE ?= cpu
-SEEDS  ?= 0,1,2
+SEEDS  ?=
+# (empty: the sweep definition's own seeds: 0-4 for tables 1-3, 0-2 for table 4 and the RL table)
 PORT   ?= 6006
 
 .PHONY: install lock run test test-slow lint bench-sim bench bench-metrics bench-models bench-loop bench-cache \
@@ -83,13 +84,13 @@ bench-gpu: $(STAMP) $(BENCH_DATA)
 
 bench: bench-sim bench-metrics bench-models bench-loop bench-cache bench-growth
 
-# Regenerate a paper table: make table T=3 PROFILE=cpu SEEDS=0,1,2
+# Regenerate a paper table: make table T=3 PROFILE=cpu [SEEDS=0,1,2,3,4]
 table: $(STAMP)
-	$(BIN)/python -m sweeps.run table$(T) profile=$(PROFILE) seeds=$(SEEDS)
+	$(BIN)/python -m sweeps.run table$(T) profile=$(PROFILE) $(if $(SEEDS),seeds=$(SEEDS))
 
 # The RL table on dataset 2 (docs/rl.md): make rl-table [SEEDS=0,1,2] [REUSE=<table2 sweep folder>] [STEPS=60000]
 rl-table: $(STAMP)
-	$(BIN)/python -m sweeps.run rl_table2 seeds=$(SEEDS) $(if $(REUSE),reuse=$(REUSE)) $(if $(STEPS),total_steps=$(STEPS))
+	$(BIN)/python -m sweeps.run rl_table2 $(if $(SEEDS),seeds=$(SEEDS)) $(if $(REUSE),reuse=$(REUSE)) $(if $(STEPS),total_steps=$(STEPS))
 
 # Local dashboard (TensorBoard) on the run folders of outputs/ and multirun/ (runs trained with logger=tensorboard
 # or logger=both): make dashboard [PORT=6006]; served on localhost only.

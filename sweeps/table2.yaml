@@ -12,7 +12,7 @@ columns:
   - {column: priors5_freeze0, paper: priors5_freeze0}
   - {column: pixels, paper: null}       # not in the paper (#8): raw image, 16 px (conf/method/pixels.yaml)
   - {column: pca, paper: null}          # not in the paper (#8): PCA of the training images (conf/method/pca.yaml)
-seeds: [0, 1, 2]
+seeds: [0, 1, 2, 3, 4]        # the reported seeds (docs/results); development seeds are 100 and up
 profiles:
   cpu: [profile=cpu]
   paper: [profile=paper, trainer=gpu]

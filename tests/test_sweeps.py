@@ -58,7 +58,7 @@ def test_definitions_name_paper_methods_and_columns():
     paper = {(int(r["table"]), r["method"]) for r in _csv(ROOT / "sweeps" / "paper_tables.csv")}
     for name in TABLES:
         d = yaml.safe_load((ROOT / "sweeps" / f"{name}.yaml").read_text())
-        assert d["seeds"] == ([0] if name == "smoke" else [0, 1, 2])
+        assert d["seeds"] == {"smoke": [0], "table4": [0, 1, 2]}.get(name, [0, 1, 2, 3, 4])  # the reported seeds
         assert set(d["profiles"]) == {"cpu", "paper"} and "trainer=gpu" in d["profiles"]["paper"]
         for c in d["columns"]:
             assert c["column"] in COLS
