@@ -42,7 +42,7 @@ from pathlib import Path
 
 import yaml
 
-from sweeps.run import CONF, ROOT, SweepError
+from sweeps.run import CONF, ROOT, SweepError, select
 
 OPTIONS = ("seeds", "columns", "total_steps", "reuse", "profile", "jobs", "data_root", "sweep_dir", "dry_run")
 
@@ -152,14 +152,7 @@ def run_job(job: dict, i: int, n: int) -> str:
 def rl_sweep(path: Path, argv: list[str]) -> int:
     d = load(path)
     opts, extra = parse(argv)
-    seeds = [int(s) for s in (opts["seeds"].split(",") if opts.get("seeds") else d["seeds"])]
-    columns = d["columns"]
-    if opts.get("columns"):
-        wanted = opts["columns"].split(",")
-        unknown = set(wanted) - {c["column"] for c in columns}
-        if unknown:
-            raise SweepError(f"columns not in {d['name']}: {', '.join(sorted(unknown))}")
-        columns = [c for c in columns if c["column"] in wanted]
+    seeds, columns = select(d, opts)
     try:
         total, jobs = int(opts.get("total_steps", d["total_steps"])), int(opts.get("jobs", 1))
     except ValueError as e:

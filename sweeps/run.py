@@ -85,6 +85,19 @@ def load_definition(name: str) -> dict:
     return d
 
 
+def select(d: dict, opts: dict) -> tuple[list[int], list[dict]]:
+    """The seeds (``seeds=`` or the definition's) and columns (``columns=``, in the definition's order) to run."""
+    seeds = [int(s) for s in (opts["seeds"].split(",") if opts.get("seeds") else d["seeds"])]
+    columns = d["columns"]
+    if opts.get("columns"):
+        wanted = opts["columns"].split(",")
+        unknown = set(wanted) - {c["column"] for c in columns}
+        if unknown:
+            raise SweepError(f"columns not in {d['name']}: {', '.join(sorted(unknown))}")
+        columns = [c for c in columns if c["column"] in wanted]
+    return seeds, columns
+
+
 def parse_argv(argv: list[str]) -> tuple[str, dict, list[str]]:
     if not argv or "=" in argv[0] or argv[0] in ("-h", "--help"):
         print(__doc__)
@@ -164,14 +177,7 @@ def sweep(argv: list[str] | None = None) -> int:
     profile = opts.get("profile", "cpu")
     if profile not in d["profiles"]:
         raise SweepError(f"{d['name']} has no profile {profile!r} (has {', '.join(d['profiles'])})")
-    seeds = [int(s) for s in opts["seeds"].split(",")] if opts.get("seeds") else [int(s) for s in d["seeds"]]
-    columns = d["columns"]
-    if opts.get("columns"):
-        wanted = opts["columns"].split(",")
-        unknown = set(wanted) - {c["column"] for c in columns}
-        if unknown:
-            raise SweepError(f"columns not in {d['name']}: {', '.join(sorted(unknown))}")
-        columns = [c for c in columns if c["column"] in wanted]
+    seeds, columns = select(d, opts)
     launcher = opts.get("launcher", "joblib")
     if launcher not in ("joblib", "slurm", "local", "basic"):
         raise SweepError(f"launcher must be joblib, slurm, local or basic, got {launcher!r}")
