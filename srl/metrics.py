@@ -83,9 +83,34 @@ def _check_same_n(*pairs: tuple[str, np.ndarray]) -> int:
     return n
 
 
+BRUTE_FORCE_DIM = 16  # above this a kd-tree degenerates (pixels' 768-d states: > 10 min at 18 750 frames)
+
+
+def _knn_brute(points: np.ndarray, k: int, chunk: int = 1024) -> np.ndarray:
+    """Exact kNN by chunked distance products (float64): ‖a‖² + ‖b‖² − 2a·b per chunk of queries, self excluded
+    by index, neighbours sorted by (distance, index). For high-dimensional states, where a kd-tree is slower."""
+    x = np.asarray(points, dtype=np.float64)
+    n = x.shape[0]
+    sq = np.einsum("ij,ij->i", x, x)
+    out = np.empty((n, k), dtype=np.int64)
+    for start in range(0, n, chunk):
+        q = slice(start, min(start + chunk, n))
+        d = sq[q, None] + sq[None, :] - 2.0 * (x[q] @ x.T)
+        np.maximum(d, 0.0, out=d)
+        rows = np.arange(q.stop - q.start)
+        d[rows, rows + start] = np.inf
+        part = np.argpartition(d, k - 1, axis=1)[:, :k]
+        dist = np.take_along_axis(d, part, axis=1)
+        order = np.lexsort((part, dist), axis=1)
+        out[q] = np.take_along_axis(part, order, axis=1)
+    return out
+
+
 def _knn(points: np.ndarray, k: int, workers: int = 1) -> np.ndarray:
     """Exact k nearest neighbours of every row of ``points`` among the others (self excluded by index)."""
     n = points.shape[0]
+    if points.shape[1] > BRUTE_FORCE_DIM:
+        return _knn_brute(points, k)
     tree = cKDTree(points)
     # Queries in the tree's leaf order: consecutive queries walk the same nodes, which stay in cache (measured
     # 1.5x faster at 100k points, ~3x at 1M, docs/benchmarks.md); each query's result does not depend on the order.
@@ -109,7 +134,8 @@ def knn_indices(states, k: int = 5, workers: int = 1) -> np.ndarray:
 
     The query point is excluded by index (not by position in the result): duplicates of it at
     distance 0 are kept as neighbours. Uses a kd-tree (scipy cKDTree), suitable for N up to ~1e6 at
-    dimensions 2-5. ``workers`` is passed to cKDTree.query (-1 = all cores).
+    dimensions 2-5; above ``BRUTE_FORCE_DIM`` dimensions (the pixels baseline) chunked distance products.
+    ``workers`` is passed to cKDTree.query (-1 = all cores).
     """
     x = _as_2d(states, "states")
     k = _check_k(k, x.shape[0])

@@ -241,3 +241,21 @@ def test_nieqa_global_not_computable_on_too_few_points():
     assert "nieqa_local" not in m["not_computable"] and 0.0 <= m["nieqa_local"] < 1e-6
     assert np.isfinite(m["knn_mse"]) and np.isfinite(m["gt_corr_mean"]) and np.isfinite(m["seq_cluster_ratio"])
     assert "not_computable" not in all_metrics(s, g, np.repeat(np.arange(3), 4), k=3, nieqa=False)
+
+
+def test_high_dimensional_knn_is_exact_and_matches_the_kd_tree():
+    """States above BRUTE_FORCE_DIM dimensions (the pixels baseline) use chunked distance products: the same
+    neighbours as the kd-tree, nearest first, self excluded, duplicates kept."""
+    from scipy.spatial import cKDTree
+
+    from srl.metrics import BRUTE_FORCE_DIM, _knn_brute, knn_indices
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(300, BRUTE_FORCE_DIM + 8))
+    got = knn_indices(x, k=5)
+    _, want = cKDTree(x).query(x, k=6)
+    np.testing.assert_array_equal(got, want[:, 1:])
+    np.testing.assert_array_equal(_knn_brute(x, 5, chunk=7), got)  # chunking does not matter
+    dup = np.vstack([x[:1], x[:1], x[1:50]])
+    idx = knn_indices(dup, k=3)
+    assert idx[0, 0] == 1 and idx[1, 0] == 0  # the duplicate at distance 0 is the nearest, the query itself is not
