@@ -1,7 +1,7 @@
 """An RL table (a sweep definition with ``kind: rl``, e.g. ``sweeps/rl_table2.yaml``), run by ``sweeps.run``:
 
     python -m sweeps.run rl_table2 [seeds=0,1,2] [columns=a,b] [total_steps=N] [reuse=DIR] [profile=cpu]
-                                   [jobs=1] [data_root=DIR] [sweep_dir=DIR] [dry_run=true] [srl-rl overrides ...]
+                                   [jobs=N] [data_root=DIR] [sweep_dir=DIR] [dry_run=true] [srl-rl overrides ...]
     make rl-table
 
 Options (``key=value``; anything else is an srl-rl Hydra override given to every job):
@@ -13,7 +13,8 @@ Options (``key=value``; anything else is an srl-rl Hydra override given to every
                     the learned columns' encoders are its srl-train runs of the same seed; refused (exit 2)
                     when a needed (column, seed) has no ok run there
   profile=cpu       stage 1's profile (without reuse)
-  jobs=1            srl-rl jobs at once (each already runs n_envs=2 env processes: keep 1 on 2 cores)
+  jobs=N            srl-rl jobs at once (default: the definition's ``jobs``, else 1; each job runs n_envs=2 env
+                    processes, and two jobs fill the cores while the other one's PPO update runs)
   data_root=DIR     where stage 1's datasets live
   sweep_dir=DIR     the sweep folder (default multirun/<name>-<timestamp>)
   dry_run=true      write sweep.json and print the jobs, launch nothing
@@ -21,8 +22,9 @@ Options (``key=value``; anything else is an srl-rl Hydra override given to every
 Stage 1 (only when a column has ``obs: learned``): without ``reuse``, the representations' sweep
 ``python -m sweeps.run <representations.sweep> columns=<train columns> seeds=<seeds>`` trains them into
 ``<sweep dir>/representations`` (skipped when that folder already holds every needed ok run: a rerun into
-the same ``sweep_dir`` resumes). Stage 2: one ``srl-rl`` job per column x seed in ``<i>_<column>_s<seed>``
-(its output in ``job.log``; a job whose folder already has an ok ``rl.json`` with the same overrides is kept).
+the same ``sweep_dir`` resumes). Stage 2: one ``srl-rl`` job per column x seed in ``<i>_<column>_s<seed>``,
+run seed by seed (every column of the first seed, then the next seed: a sweep stopped early leaves whole
+rows of seeds; its output in ``job.log``; a job whose folder already has an ok ``rl.json`` with the same overrides is kept).
 Then ``sweeps.collect_rl`` writes ``rl-results.csv`` / ``rl-results.md`` and ``sweeps.rl_figures``
 ``rl-learning_curves.png``. Progress lines start with ``[rl-sweep]``. Exit status 1 when any expected job is
 missing or failed (stage 1 included), 2 for the user's mistakes (one line).
@@ -154,7 +156,7 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
     opts, extra = parse(argv)
     seeds, columns = select(d, opts)
     try:
-        total, jobs = int(opts.get("total_steps", d["total_steps"])), int(opts.get("jobs", 1))
+        total, jobs = int(opts.get("total_steps", d["total_steps"])), int(opts.get("jobs", d.get("jobs", 1)))
     except ValueError as e:
         raise SweepError(f"total_steps and jobs must be integers ({e})") from None
     if total < 1 or jobs < 1:
@@ -198,8 +200,10 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
         if not opts.get("reuse"):
             manifest["representations"]["command"] = "python " + shlex.join(stage1[1:])
             write()
+    order = [c["column"] for c in columns]
+    by_seed = sorted(expected, key=lambda j: (seeds.index(j["seed"]), order.index(j["column"])))
     if dry:
-        for j in expected:
+        for j in by_seed:
             run = runs.get((j["train"], j["seed"])) if j["train"] else None
             shown = f"run=<{j['train']} seed {j['seed']}>" if j["train"] and not run else ""
             ov = job_overrides(d, next(c for c in columns if c["column"] == j["column"]), j["seed"], total, run, extra)
@@ -220,7 +224,7 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
             say(f"stage 1: no ok srl-train run of {c} seed {s}: its RL jobs are skipped (failed)")
     manifest["representations"]["runs"] = {f"{c}_s{s}": str(p) for (c, s), p in runs.items() if (c, s) in needed}
     todo = []
-    for j in expected:
+    for j in by_seed:
         col = next(c for c in columns if c["column"] == j["column"])
         run = runs.get((j["train"], j["seed"])) if j["train"] else None
         j["overrides"] = job_overrides(d, col, j["seed"], total, run, extra)

@@ -1,13 +1,16 @@
 # The RL table on dataset 2 (issue 11): PPO on static_button_distractors' own task (touch the button), one
 # observation type per column, 3 seeds.  `make rl-table`  =  `python -m sweeps.run rl_table2`
 # Stage 1 trains the learned columns' representations with the table-2 sweep (or reuse=<table2 sweep folder>);
-# stage 2 runs one srl-rl job per column x seed, one at a time. docs/rl.md, "The RL table".
+# stage 2 runs one srl-rl job per column x seed, two at a time, seed by seed. docs/rl.md, "The RL table".
 name: rl_table2
 kind: rl
 env: static_button_distractors      # conf/env/
-# Budget (env steps, all envs together). Measured (docs/rl.md, dev seed 100): ground truth reaches success
-# rate 0.85 at ~51k steps (0.75 at 41k), the random encoder 0.05; 60k leaves a margin above 51k.
-total_steps: 60000
+# Budget (env steps, all envs together), measured on dev seeds (docs/rl.md, "Budget"): ground truth's fixed
+# evaluation reaches success rate >= 0.8 from ~72k steps on dev seeds 101 and 102 (0.85 / 0.85 at 81920; 0.8 / 0.7
+# at 61440) and 0.85 at ~51k on dev seed 100; the random encoder 0.05.  81920 = 160 PPO updates of 2 x 256 steps.
+total_steps: 81920
+# srl-rl jobs at once: two 2-env jobs ran at 127 + 126 env steps/s together vs ~200 for one job alone (docs/rl.md)
+jobs: 2
 representations:                    # stage 1: `python -m sweeps.run <sweep> columns=<train columns> seeds=...`
   sweep: table2                     # sweeps/table2.yaml (static_button_distractors, profile cpu by default)
 columns:

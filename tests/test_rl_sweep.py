@@ -35,7 +35,7 @@ def test_dry_run_lists_the_jobs_and_writes_the_manifest(tmp_path):
     assert p.returncode == 0, p.stderr
     m = json.loads((tmp_path / "sweep.json").read_text())
     cols = ["ground_truth", "priors5", "autoencoder", "pixels", "random"]
-    assert m["kind"] == "rl" and m["env"] == "static_button_distractors" and m["total_steps"] == 60000
+    assert m["kind"] == "rl" and m["env"] == "static_button_distractors" and m["total_steps"] == 81920 and m["jobs"] == 2
     assert m["columns"] == cols and m["seeds"] == [0, 1, 2]
     assert [(e["column"], e["seed"]) for e in m["expected"]] == [(c, s) for c in cols for s in range(3)]
     assert {(n["column"], n["seed"]) for n in m["representations"]["needed"]} == \
@@ -44,8 +44,10 @@ def test_dry_run_lists_the_jobs_and_writes_the_manifest(tmp_path):
         m["representations"]["command"]
     jobs = [x for x in p.stdout.splitlines() if x.startswith("[rl-sweep] job ")]
     assert len(jobs) == 15
-    assert "obs=learned" in jobs[3] and "column=priors5" in jobs[3] and "run=<priors5_freeze3 seed 0>" in jobs[3]
-    assert "obs=pixels" in jobs[9] and "seed=0" in jobs[9] and "total_steps=60000" in jobs[9]
+    # listed (and run) seed by seed: every column of seed 0 first
+    assert "obs=learned" in jobs[1] and "column=priors5" in jobs[1] and "run=<priors5_freeze3 seed 0>" in jobs[1]
+    assert "obs=pixels" in jobs[3] and "seed=0" in jobs[3] and "total_steps=81920" in jobs[3]
+    assert all("seed=0" in x for x in jobs[:5]) and all("seed=2" in x for x in jobs[10:])
     assert sorted(x.name for x in tmp_path.iterdir()) == ["sweep.json"]  # nothing launched
 
     sub = tmp_path / "sub"
