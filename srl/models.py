@@ -1,4 +1,4 @@
-"""Encoders, decoder and input preprocessing (plain PyTorch ``nn.Module``s).
+"""Encoders and input preprocessing (plain PyTorch ``nn.Module``s).
 
 Nothing here imports Lightning or Hydra, so the modules can be used from scripts, tests and
 notebooks alike.
@@ -10,10 +10,12 @@ notebooks alike.
   running statistics) even after ``.train()``.
 * :class:`CNNEncoder` - a small, fast 5-block CNN for CPU work, with the same freezing semantics
   (counting conv blocks).
-* :class:`ConvDecoder` / :class:`DenoisingAutoencoder` - the DAE baseline (5 transposed convs).
+* The DAE baseline's decoder and wrapper live in :mod:`srl.autoencoder`.
 * :func:`preprocess` - uint8 NHWC frames to float NCHW ("simple": x/255 - 0.5, "imagenet":
   per-channel ImageNet mean/std, as the paper's pretrained ResNet expects).
 * :func:`build_encoder` - factory used by the configs (``backbone.name`` etc.).
+
+The ImageNet weights are read by :mod:`srl.pretrained`.
 """
 
 from __future__ import annotations
@@ -21,23 +23,20 @@ from __future__ import annotations
 import operator
 import os
 from collections.abc import Sequence
-from pathlib import Path
 
 import torch
 from torch import Tensor, nn
+
+from srl.pretrained import load_resnet18_state_dict, resnet18_imagenet_state_dict
 
 __all__ = [
     "IMAGENET_MEAN",
     "IMAGENET_STD",
     "RESNET_CHILDREN",
     "CNNEncoder",
-    "ConvDecoder",
-    "DenoisingAutoencoder",
     "ResNetEncoder",
     "build_encoder",
-    "load_resnet18_state_dict",
     "preprocess",
-    "resnet18_imagenet_state_dict",
 ]
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
@@ -118,58 +117,6 @@ class _FreezableEncoder(nn.Module):
 
     def trainable_rest(self, h: Tensor) -> Tensor:  # pragma: no cover - overridden
         raise NotImplementedError
-
-
-# ----------------------------------------------------------------------------------------------
-# ResNet18 weights
-# ----------------------------------------------------------------------------------------------
-def _strip_fc_and_unwrap(sd: dict, source: str) -> dict[str, Tensor]:
-    if isinstance(sd, dict) and "state_dict" in sd and isinstance(sd["state_dict"], dict):
-        sd = sd["state_dict"]
-    if not isinstance(sd, dict):
-        raise RuntimeError(f"{source}: expected a resnet18 state_dict (a dict of tensors), got {type(sd)}")
-    return {k: v for k, v in sd.items() if not (k.startswith("fc.") or k == "fc")}
-
-
-def load_resnet18_state_dict(path: str | os.PathLike) -> dict[str, Tensor]:
-    """Read a torchvision resnet18 state_dict from ``path``; ``fc.*`` keys are dropped."""
-    p = Path(path).expanduser()
-    if not p.is_file():
-        raise FileNotFoundError(
-            f"backbone.pretrained: weights file {str(p)!r} does not exist (expected a torchvision "
-            "resnet18 state_dict, e.g. resnet18-f37072fd.pth)"
-        )
-    try:
-        sd = torch.load(p, map_location="cpu", weights_only=True)
-    except Exception as e:  # corrupt / not a torch file
-        raise RuntimeError(f"backbone.pretrained: could not read weights file {str(p)!r}: {e}") from e
-    return _strip_fc_and_unwrap(sd, repr(str(p)))
-
-
-def resnet18_imagenet_state_dict() -> dict[str, Tensor]:
-    """torchvision's ImageNet resnet18 weights (``ResNet18_Weights.IMAGENET1K_V1``), ``fc`` dropped.
-
-    Looks in the torch hub cache first (``torch.hub.get_dir()/checkpoints/<file>``), then tries
-    to download.  Offline, raises one RuntimeError saying how to provide the file.
-    """
-    from torchvision.models import ResNet18_Weights
-
-    url = ResNet18_Weights.IMAGENET1K_V1.url
-    filename = os.path.basename(url)
-    cached = Path(torch.hub.get_dir()) / "checkpoints" / filename
-    if cached.is_file():
-        return load_resnet18_state_dict(cached)
-    try:
-        sd = torch.hub.load_state_dict_from_url(url, map_location="cpu", progress=False, check_hash=True)
-    except Exception as e:
-        raise RuntimeError(
-            f"backbone.pretrained=true: could not download the ImageNet resnet18 weights from {url} "
-            f"({type(e).__name__}: {e}). This machine is probably offline. Either copy the file to "
-            f"the torch hub cache, {str(cached)!r} (torch.hub.get_dir()/checkpoints/{filename}; set "
-            f"TORCH_HOME to move it), or pass the file directly: "
-            f"backbone.pretrained=/path/to/{filename}"
-        ) from e
-    return _strip_fc_and_unwrap(sd, url)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -319,90 +266,6 @@ class CNNEncoder(_FreezableEncoder):
 
     def trainable_rest(self, h: Tensor) -> Tensor:
         return self.head(torch.flatten(self.pool(self.blocks[self.freeze:](h)), 1))
-
-
-# ----------------------------------------------------------------------------------------------
-# decoder / DAE
-# ----------------------------------------------------------------------------------------------
-class ConvDecoder(nn.Module):
-    """state -> image: FC to a ``(channels[0], image_size/32, image_size/32)`` map, then 5
-    transposed convolutions (kernel 4, stride 2, padding 1; each doubles the size) to
-    ``(3, image_size, image_size)``.  ``image_size`` must be a multiple of 32 (64 -> 2x2 start
-    map, 224 -> 7x7).
-
-    The output has no activation by default (``output_activation=None``): it is meant to be
-    compared (MSE) with the *normalised* input (``preprocess``), whose range depends on the
-    mode ([-0.5, 0.5] for "simple", about [-2.1, 2.6] for "imagenet").  ``"tanh"`` bounds the
-    output to [-1, 1], which covers the "simple" range only.
-    """
-
-    def __init__(
-        self,
-        state_dim: int = 3,
-        image_size: int = 64,
-        channels: Sequence[int] = (128, 128, 64, 64, 32),
-        out_channels: int = 3,
-        output_activation: str | None = None,
-    ) -> None:
-        super().__init__()
-        self.state_dim = _check_state_dim(state_dim)
-        channels = tuple(int(c) for c in channels)
-        if len(channels) != 5 or min(channels) < 1:
-            raise ValueError(f"ConvDecoder needs 5 positive channel counts (5 deconvs), got {channels!r}")
-        if image_size < 32 or image_size % 32:
-            raise ValueError(
-                f"image_size must be a positive multiple of 32 (5 x2 upsamplings), got {image_size}"
-            )
-        if output_activation not in (None, "none", "tanh"):
-            raise ValueError(f"output_activation must be None or 'tanh', got {output_activation!r}")
-        self.image_size = image_size
-        self.start = image_size // 32
-        self.channels = channels
-        self.fc = nn.Sequential(
-            nn.Linear(self.state_dim, channels[0] * self.start * self.start), nn.ReLU(inplace=True)
-        )
-        layers: list[nn.Module] = []
-        outs = channels[1:] + (out_channels,)
-        for i, (c_in, c_out) in enumerate(zip(channels, outs, strict=True)):
-            last = i == len(channels) - 1
-            layers.append(nn.ConvTranspose2d(c_in, c_out, 4, stride=2, padding=1, bias=last))
-            if not last:
-                layers += [nn.BatchNorm2d(c_out), nn.ReLU(inplace=True)]
-        if output_activation == "tanh":
-            layers.append(nn.Tanh())
-        self.deconv = nn.Sequential(*layers)
-
-    def forward(self, z: Tensor) -> Tensor:
-        h = self.fc(z).view(z.shape[0], self.channels[0], self.start, self.start)
-        return self.deconv(h)
-
-
-class DenoisingAutoencoder(nn.Module):
-    """``forward(x) -> (z, recon)``; Gaussian noise (std ``noise_std``, in normalised-input units)
-    is added to the encoder's input only in training mode.  The reconstruction target is the clean
-    ``x`` (the caller computes the loss)."""
-
-    def __init__(self, encoder: nn.Module, decoder: nn.Module, noise_std: float = 0.1) -> None:
-        super().__init__()
-        if noise_std < 0:
-            raise ValueError(f"noise_std must be >= 0, got {noise_std!r}")
-        self.encoder = encoder
-        self.decoder = decoder
-        self.noise_std = float(noise_std)
-
-    def encode(self, x: Tensor) -> Tensor:
-        return self.encoder(x)
-
-    def forward(self, x: Tensor) -> tuple[Tensor, Tensor]:
-        x_in = x + self.noise_std * torch.randn_like(x) if self.training and self.noise_std > 0 else x
-        z = self.encoder(x_in)
-        recon = self.decoder(z)
-        if recon.shape[-2:] != x.shape[-2:]:
-            raise ValueError(
-                f"decoder output {tuple(recon.shape)} does not match the input {tuple(x.shape)}: "
-                "set the decoder's image_size to the input size"
-            )
-        return z, recon
 
 
 # ----------------------------------------------------------------------------------------------

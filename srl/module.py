@@ -18,8 +18,9 @@ import torch.nn.functional as F
 
 from srl import pairs as P
 from srl import priors
+from srl.autoencoder import ConvDecoder, DenoisingAutoencoder
 from srl.feature_cache import FrozenPrefixCache, decide
-from srl.models import ConvDecoder, DenoisingAutoencoder, build_encoder, preprocess
+from srl.models import build_encoder, preprocess
 
 PRIOR_NAMES = ("temporal", "proportionality", "repeatability", "causality", "reference_point", "episode")
 

@@ -8,13 +8,12 @@ import pytest
 import torch
 from torch import nn
 
+from srl.autoencoder import ConvDecoder, DenoisingAutoencoder
 from srl.models import (
     IMAGENET_MEAN,
     IMAGENET_STD,
     RESNET_CHILDREN,
     CNNEncoder,
-    ConvDecoder,
-    DenoisingAutoencoder,
     ResNetEncoder,
     build_encoder,
     preprocess,
