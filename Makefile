@@ -88,7 +88,7 @@ bench: bench-sim bench-metrics bench-models bench-loop bench-cache bench-growth
 table: $(STAMP)
 	$(BIN)/python -m sweeps.run table$(T) profile=$(PROFILE) $(if $(SEEDS),seeds=$(SEEDS))
 
-# The RL table on dataset 2 (docs/rl.md): make rl-table [SEEDS=0,1,2] [REUSE=<table2 sweep folder>] [STEPS=60000]
+# The RL table on dataset 2 (docs/rl.md): make rl-table [SEEDS=0,1,2] [REUSE=<table2 sweep folder>] [STEPS=81920]
 rl-table: $(STAMP)
 	$(BIN)/python -m sweeps.run rl_table2 $(if $(SEEDS),seeds=$(SEEDS)) $(if $(REUSE),reuse=$(REUSE)) $(if $(STEPS),total_steps=$(STEPS))
 
