@@ -24,7 +24,8 @@ Stage 1 (only when a column has ``obs: learned``): without ``reuse``, the repres
 ``<sweep dir>/representations`` (skipped when that folder already holds every needed ok run: a rerun into
 the same ``sweep_dir`` resumes). Stage 2: one ``srl-rl`` job per column x seed in ``<i>_<column>_s<seed>``,
 run seed by seed (every column of the first seed, then the next seed: a sweep stopped early leaves whole
-rows of seeds; its output in ``job.log``; a job whose folder already has an ok ``rl.json`` with the same overrides is kept).
+rows of seeds; its output in ``job.log``; a job whose folder already has an ok ``rl.json`` with the same
+overrides is kept).
 Then ``sweeps.collect_rl`` writes ``rl-results.csv`` / ``rl-results.md`` and ``sweeps.rl_figures``
 ``rl-learning_curves.png``. Progress lines start with ``[rl-sweep]``. Exit status 1 when any expected job is
 missing or failed (stage 1 included), 2 for the user's mistakes (one line).

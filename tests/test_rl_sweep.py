@@ -35,7 +35,8 @@ def test_dry_run_lists_the_jobs_and_writes_the_manifest(tmp_path):
     assert p.returncode == 0, p.stderr
     m = json.loads((tmp_path / "sweep.json").read_text())
     cols = ["ground_truth", "priors5", "autoencoder", "pixels", "random"]
-    assert m["kind"] == "rl" and m["env"] == "static_button_distractors" and m["total_steps"] == 81920 and m["jobs"] == 2
+    assert m["kind"] == "rl" and m["env"] == "static_button_distractors"
+    assert m["total_steps"] == 81920 and m["jobs"] == 2
     assert m["columns"] == cols and m["seeds"] == [0, 1, 2]
     assert [(e["column"], e["seed"]) for e in m["expected"]] == [(c, s) for c in cols for s in range(3)]
     assert {(n["column"], n["seed"]) for n in m["representations"]["needed"]} == \
