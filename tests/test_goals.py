@@ -3,17 +3,7 @@
 from __future__ import annotations
 
 import csv
-import importlib.util
 from pathlib import Path
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _goals():
-    spec = importlib.util.spec_from_file_location("goals", ROOT / "docs" / "results" / "goals.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _write(path: Path, cells: dict):
@@ -26,16 +16,16 @@ def _write(path: Path, cells: dict):
                 w.writerow({"column": col, "seed": seed, "split": "train", "metric": metric, "value": 0.0})
 
 
-def test_table2_ordering_and_baselines(tmp_path):
+def test_table2_ordering_and_baselines(tmp_path, results_script):
     cells = {("supervised", "knn_mse_ratio"): [1.4, 1.5], ("priors5_freeze3", "knn_mse_ratio"): [2.4, 2.5],
              ("priors4_freeze3", "knn_mse_ratio"): [2.8, 2.9], ("autoencoder", "knn_mse_ratio"): [7.0, 8.0],
              ("pixels", "knn_mse_ratio"): [7.7, 7.7], ("pca", "knn_mse_ratio"): [2.6, 2.6]}
     _write(tmp_path / "table2-cpu.csv", cells)
-    lines = _goals().check(tmp_path)
+    lines = results_script("goals").check(tmp_path)
     assert [ok for ok, line in lines if "supervised < five" in line] == [True]
     assert [ok for ok, line in lines if "priors4_freeze3" in line and "below pca" in line] == [False]  # 2.85 > 2.6
     assert [ok for ok, line in lines if "priors5_freeze3" in line and "below pca" in line] == [True]
     # one seed out of order breaks the every-seed goal
     cells[("priors5_freeze3", "knn_mse_ratio")] = [2.4, 3.0]
     _write(tmp_path / "table2-cpu.csv", cells)
-    assert [ok for ok, line in _goals().check(tmp_path) if "supervised < five" in line] == [False]
+    assert [ok for ok, line in results_script("goals").check(tmp_path) if "supervised < five" in line] == [False]

@@ -3,17 +3,7 @@
 from __future__ import annotations
 
 import csv
-import importlib.util
 from pathlib import Path
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _goals():
-    spec = importlib.util.spec_from_file_location("rl_goals", ROOT / "docs" / "results" / "rl_goals.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _write(path: Path, success: dict):
@@ -30,8 +20,8 @@ def _status(lines, text):
     return [ok for ok, line in lines if text in line]
 
 
-def test_goals_met_and_not_met(tmp_path):
-    g = _goals()
+def test_goals_met_and_not_met(tmp_path, results_script):
+    g = results_script("rl_goals")
     _write(tmp_path, {"ground_truth": [0.85, 0.9], "priors5": [0.7, 0.8], "autoencoder": [0.5, 0.6],
                       "pixels": [0.0, 0.0], "random": [0.0, 0.1]})
     lines = g.check(tmp_path)
