@@ -1,4 +1,8 @@
-"""``srl-collect <sweep dir>``: gather a sweep's job folders into ``results.csv`` and ``results.md``.
+"""``srl-collect <sweep dir> [<more pieces of the same table> ...] [--out DIR]``: gather a sweep's job folders into
+``results.csv`` and ``results.md``.
+
+Several folders are the pieces of one table run as separate sweeps (e.g. seeds 0-2 one day, 3-4 the next): their
+manifests must agree on the table (``sweeps.folders.merge_manifests``) and their jobs are collected as one sweep.
 
 Reads files only (json, yaml, csv: no torch, lightning or wandb), so it runs anywhere the sweep folder is:
 ``sweep.json`` (the manifest written by ``sweeps.run``: expected columns and seeds, the paper table), and per
@@ -22,9 +26,8 @@ import sys
 from datetime import datetime
 from pathlib import Path
 
-import yaml
-
 from sweeps import figures
+from sweeps.folders import CollectError, find_jobs, merge_manifests
 
 PAPER_CSV = Path(__file__).resolve().parent / "paper_tables.csv"
 # (row label, metrics.json key, paper_tables.csv column or "ratio" for paper knn_mse / paper GT knn_mse)
@@ -68,72 +71,6 @@ def load_paper(path: Path = PAPER_CSV) -> dict:
     return out
 
 
-def _overrides(job_dir: Path) -> list[str]:
-    f = job_dir / ".hydra" / "overrides.yaml"
-    try:
-        return [str(x) for x in (yaml.safe_load(f.read_text()) or [])]
-    except (OSError, yaml.YAMLError):
-        return []
-
-
-def job_key(job_dir: Path) -> tuple[str | None, int | None]:
-    """(column, seed) of a job folder: from its overrides, else from its saved config."""
-    column = seed = None
-    for o in _overrides(job_dir):
-        key, _, value = o.lstrip("+~").partition("=")
-        if key == "experiment" and value.startswith("cols/"):
-            column = value[len("cols/"):]
-        elif key == "seed":
-            try:
-                seed = int(value)
-            except ValueError:
-                pass
-    if column is None or seed is None:
-        try:
-            cfg = yaml.safe_load((job_dir / ".hydra" / "config.yaml").read_text()) or {}
-        except (OSError, yaml.YAMLError):
-            cfg = {}
-        column = column or cfg.get("column")
-        if seed is None and isinstance(cfg.get("seed"), int):
-            seed = cfg["seed"]
-    return column, seed
-
-
-def read_job(job_dir: Path) -> dict:
-    """{"dir", "column", "seed", "status": ok|failed|missing, "error", "metrics"}."""
-    column, seed = job_key(job_dir)
-    job = {"dir": str(job_dir), "column": column, "seed": seed, "status": "missing", "error": None,
-           "metrics": None}
-    path = job_dir / "metrics.json"
-    if not path.exists():
-        job["error"] = "no metrics.json (the job did not finish: see sweep.log and the job's train.log)"
-        return job
-    try:
-        m = json.loads(path.read_text())
-    except (OSError, ValueError) as e:
-        job.update(status="failed", error=f"unreadable metrics.json: {e}")
-        return job
-    if m.get("status") == "ok":
-        job.update(status="ok", metrics=m)
-    else:
-        job.update(status="failed", error=m.get("error") or f"metrics.json status {m.get('status')!r}")
-    return job
-
-
-def find_jobs(sweep_dir: Path) -> list[dict]:
-    dirs = sorted({p.parent.parent for p in sweep_dir.glob("**/.hydra/overrides.yaml")} - {sweep_dir})
-    jobs = [read_job(d) for d in dirs]
-    # the same (column, seed) twice (a rerun into the same folder): the newest ok one wins
-    rank = {"ok": 2, "failed": 1, "missing": 0}
-    best: dict = {}
-    for j in jobs:
-        k = (j["column"], j["seed"])
-        mtime = Path(j["dir"]).stat().st_mtime
-        if k not in best or (rank[j["status"]], mtime) > (rank[best[k][0]["status"]], best[k][1]):
-            best[k] = (j, mtime)
-    return [v[0] for v in best.values()]
-
-
 def mean_std(values: list[float]) -> tuple[float, float | None, int]:
     n = len(values)
     mean = sum(values) / n
@@ -168,10 +105,14 @@ def shown_path(path: Path) -> str:
     return str(path)
 
 
-def collect(sweep_dir: str | Path, splits: tuple[str, ...] = ("val", "train"), paper_split: str = "train",
-            paper_csv: Path = PAPER_CSV, draw: bool = True) -> dict:
+def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "train"), paper_split: str = "train",
+            paper_csv: Path = PAPER_CSV, draw: bool = True, out_dir: str | Path | None = None) -> dict:
     """Write results.csv and results.md (and, with ``draw``, learning_curves.png and results.png: see
-    ``sweeps.figures``) into ``sweep_dir``; returns a summary dict.
+    ``sweeps.figures``) into ``out_dir`` (default: the sweep folder); returns a summary dict.
+
+    ``sweep_dir`` may be a list of folders, the pieces of one table run as separate sweeps (e.g. seeds 0-2,
+    then 3-4): their jobs are collected as one sweep, their manifests merged (``merge_manifests``), and the
+    output goes to ``out_dir``, by default the first folder.
 
     ``splits``: the tables of results.md, in order; ``paper_split``: the table whose cells carry the paper's
     values (``train``: the paper's KNN-MSE script scored its training images).  results.csv holds every split
@@ -180,10 +121,13 @@ def collect(sweep_dir: str | Path, splits: tuple[str, ...] = ("val", "train"), p
     """
     if paper_split not in splits:
         raise ValueError(f"paper_split {paper_split!r} is not one of the splits {splits}")
-    sweep_dir = Path(sweep_dir)
-    manifest_path = sweep_dir / "sweep.json"
-    manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
-    jobs = find_jobs(sweep_dir)
+    sweep_dirs = [Path(d) for d in (sweep_dir if isinstance(sweep_dir, (list, tuple)) else [sweep_dir])]
+    sweep_dir = Path(out_dir) if out_dir is not None else sweep_dirs[0]
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    manifests = [json.loads((d / "sweep.json").read_text()) if (d / "sweep.json").exists() else {}
+                 for d in sweep_dirs]
+    manifest = manifests[0] if len(manifests) == 1 else merge_manifests(manifests)
+    jobs = find_jobs(sweep_dirs)
     found = {(j["column"], j["seed"]): j for j in jobs}
 
     columns = [dict(c) for c in manifest.get("columns", [])]
@@ -193,8 +137,11 @@ def collect(sweep_dir: str | Path, splits: tuple[str, ...] = ("val", "train"), p
             columns.append({"column": j["column"], "paper": None})
             known.add(j["column"])
     seeds = list(manifest.get("seeds") or sorted({j["seed"] for j in jobs if j["seed"] is not None}))
-    expected = ([(c["column"], s) for c in manifest.get("columns", []) for s in seeds] if manifest else
-                list(found))
+    if "expected" in manifest:
+        expected = [tuple(k) for k in manifest["expected"]]
+    else:
+        expected = ([(c["column"], s) for c in manifest.get("columns", []) for s in seeds] if manifest else
+                    list(found))
     for k in found:
         if k not in expected:
             expected.append(k)
@@ -249,7 +196,9 @@ def collect(sweep_dir: str | Path, splits: tuple[str, ...] = ("val", "train"), p
     md = [f"# {title}: {manifest.get('dataset', '?')} (profile {manifest.get('profile', '?')})", ""]
     if table is not None:
         md.append(f"Paper table {table}. ")
-    md += [f"Sweep folder `{shown_path(sweep_dir)}`; started {manifest.get('started', '?')}; collected "
+    shown = ", ".join(f"`{shown_path(d)}`" for d in sweep_dirs)
+    md += [f"Sweep folder{'s' if len(sweep_dirs) > 1 else ''} {shown}; started {manifest.get('started', '?')}; "
+           "collected "
            f"{datetime.now().isoformat(timespec='seconds')}; {n_ok}/{len(expected)} jobs ok; splits "
            f"{', '.join(f'`{sp}`' for sp in splits)}; paper values beside the `{paper_split}` split.", ""]
     for sp in splits:
@@ -272,7 +221,8 @@ def collect(sweep_dir: str | Path, splits: tuple[str, ...] = ("val", "train"), p
     figs = figures.sweep_figures(
         sweep_dir, rows, jobs, [c["column"] for c in columns], figures.paper_ratios(paper, table, columns),
         title=f"{title}: {manifest.get('dataset', '?')} (profile {manifest.get('profile', '?')})") if draw else []
-    return {"figures": figs, "sweep_dir": str(sweep_dir), "expected": len(expected), "ok": n_ok,
+    return {"figures": figs, "sweep_dir": str(sweep_dir), "sweep_dirs": [str(d) for d in sweep_dirs],
+            "expected": len(expected), "ok": n_ok,
             "failed": [{"column": c, "seed": s, "status": j["status"] if j else "missing",
                         "error": j["error"] if j else "no job folder"} for c, s, j in bad],
             "results_md": str(sweep_dir / "results.md"), "results_csv": str(sweep_dir / "results.csv"),
@@ -282,7 +232,10 @@ def collect(sweep_dir: str | Path, splits: tuple[str, ...] = ("val", "train"), p
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="srl-collect", description="Collect a sweep folder into results.csv and "
                                 "a paper-shaped results.md (reads files only).")
-    p.add_argument("sweep_dir", help="multirun folder written by `python -m sweeps.run` (or any srl-train -m)")
+    p.add_argument("sweep_dir", nargs="+", help="multirun folder written by `python -m sweeps.run` (or any "
+                   "srl-train -m); several folders: the pieces of one table (e.g. seeds 0-2 and 3-4), collected as one")
+    p.add_argument("--out", default=None, help="where results.csv/.md and the figures go (default: the first "
+                   "folder)")
     p.add_argument("--splits", default="val,train", help="comma-separated tables of results.md, in order, "
                    "from val, train, all (default: val,train)")
     p.add_argument("--paper-split", default="train", choices=list(SPLITS),
@@ -292,18 +245,23 @@ def main(argv=None) -> int:
     p.add_argument("--quiet", action="store_true", help="do not print results.md")
     p.add_argument("--no-figures", action="store_true", help="do not draw learning_curves.png and results.png")
     args = p.parse_args(argv)
-    sweep_dir = Path(args.sweep_dir)
-    if not sweep_dir.is_dir():  # the user's: one line, exit 2 (argparse's p.error would print the usage too)
-        print(f"srl-collect: error: {sweep_dir}: no such folder", file=sys.stderr)
-        return 2
+    sweep_dirs = [Path(d) for d in args.sweep_dir]
+    for sweep_dir in sweep_dirs:
+        if not sweep_dir.is_dir():  # the user's: one line, exit 2 (argparse's p.error would print the usage too)
+            print(f"srl-collect: error: {sweep_dir}: no such folder", file=sys.stderr)
+            return 2
     splits = tuple(x.strip() for x in args.splits.split(",") if x.strip())
     unknown = [x for x in splits if x not in SPLITS]
     if unknown or args.paper_split not in splits:
         print(f"srl-collect: error: --splits: {args.splits!r}: expected names from {', '.join(SPLITS)}, including "
               f"--paper-split {args.paper_split}", file=sys.stderr)
         return 2
-    summary = collect(sweep_dir, splits=splits, paper_split=args.paper_split, paper_csv=Path(args.paper),
-                      draw=not args.no_figures)
+    try:
+        summary = collect(sweep_dirs, splits=splits, paper_split=args.paper_split, paper_csv=Path(args.paper),
+                          draw=not args.no_figures, out_dir=args.out)
+    except CollectError as e:
+        print(f"srl-collect: error: {e}", file=sys.stderr)
+        return 2
     if not args.quiet:
         print(Path(summary["results_md"]).read_text())
     print(f"[srl-collect] {summary['ok']}/{summary['expected']} jobs ok; wrote {summary['results_md']} and "

@@ -89,7 +89,7 @@ def parse(argv: list[str]) -> tuple[dict, list[str]]:
 
 def find_runs(folder: Path, needed: list[tuple[str, int]]) -> tuple[dict, list[tuple[str, int]]]:
     """({(train column, seed): run folder} of the ok srl-train runs under ``folder``, the needed ones missing)."""
-    from sweeps.collect import find_jobs
+    from sweeps.folders import find_jobs
 
     ok = {(j["column"], j["seed"]): Path(j["dir"]) for j in find_jobs(folder) if j["status"] == "ok"}
     return ok, [k for k in needed if k not in ok]

@@ -229,3 +229,35 @@ def test_results_md_shows_the_sweep_folder_relative(tmp_path, monkeypatch):
     assert "Sweep folder `multirun/t-cpu`;" in (sweep / "results.md").read_text()
     assert shown_path(ROOT / "multirun" / "x") == "multirun/x"
     assert shown_path(Path("/")) == "/"
+
+
+def test_collector_merges_the_pieces_of_one_table(tmp_path):
+    """Seeds 0-1 and seed 2 of a table, run as two sweeps, collect into one table; other tables are refused."""
+    cols = [{"column": "ground_truth", "paper": "ground_truth"}, {"column": "priors5_freeze3", "paper": "priors5"}]
+    first, second, out = tmp_path / "s01", tmp_path / "s2", tmp_path / "merged"
+    for folder, seeds in ((first, [0, 1]), (second, [2])):
+        folder.mkdir()
+        (folder / "sweep.json").write_text(json.dumps({"name": "t", "table": 2, "dataset": "d", "profile": "cpu",
+                                                       "columns": cols, "seeds": seeds, "started": str(seeds)}))
+        for s in seeds:
+            _job(folder, f"{s}_gt", "ground_truth", s, {"status": "ok", "val": {"knn_mse_ratio": 1.0}})
+            _job(folder, f"{s}_p5", "priors5_freeze3", s, {"status": "ok", "val": {"knn_mse_ratio": 2.0 * (s + 1)}})
+    (second / "2_p5" / "metrics.json").unlink()  # the second piece lost one job
+    summary = collect([first, second], out_dir=out, draw=False)
+    assert summary["expected"] == 6 and summary["ok"] == 5
+    md = (out / "results.md").read_text()
+    assert "Sweep folders `" in md and "s01`" in md and "s2`" in md and "started [0, 1], [2]" in md
+    ratio = next(x for x in _section(md, "val").splitlines() if x.startswith("| KNN-MSE ÷ GT floor |")).split("|")
+    assert ratio[2].strip() == "1.00 ± 0.00 (3)" and ratio[3].strip() == "3.00 ± 1.41 (2)"
+    assert "priors5_freeze3, seed 2: missing: no metrics.json" in md.split("## Missing or failed jobs")[1]
+    assert sorted({r["seed"] for r in _csv(out / "results.csv")}) == ["0", "1", "2"]
+    assert not (first / "results.md").exists()  # --out: the pieces stay as they were
+    # a folder of another table is the user's error: one line, exit 2
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "sweep.json").write_text(json.dumps({"name": "u", "table": 3, "dataset": "e", "profile": "cpu",
+                                                  "columns": cols, "seeds": [0]}))
+    p = subprocess.run([sys.executable, "-m", "sweeps.collect", str(first), str(other), "--quiet"], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
+    assert "srl-collect: error: the sweep folders disagree on 'name'" in p.stderr
