@@ -7,7 +7,7 @@ LOCK   := requirements.lock
 T      ?= 2
 PROFILE ?= cpu
 SEEDS  ?=
-# (empty: the sweep definition's own seeds: 0-4 for tables 1-3, 0-2 for table 4 and the RL table)
+# (empty: the sweep definition's own seeds: 0-4 for tables 1-4, 0-2 for the RL table)
 PORT   ?= 6006
 
 .PHONY: install lock run test test-slow lint bench-sim bench bench-metrics bench-models bench-loop bench-cache \

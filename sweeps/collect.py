@@ -27,7 +27,7 @@ from datetime import datetime
 from pathlib import Path
 
 from sweeps import figures
-from sweeps.folders import CollectError, find_jobs, merge_manifests
+from sweeps.folders import CollectError, expected_jobs, find_jobs, merge_manifests
 
 PAPER_CSV = Path(__file__).resolve().parent / "paper_tables.csv"
 # (row label, metrics.json key, paper_tables.csv column or "ratio" for paper knn_mse / paper GT knn_mse)
@@ -137,11 +137,7 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
             columns.append({"column": j["column"], "paper": None})
             known.add(j["column"])
     seeds = list(manifest.get("seeds") or sorted({j["seed"] for j in jobs if j["seed"] is not None}))
-    if "expected" in manifest:
-        expected = [tuple(k) for k in manifest["expected"]]
-    else:
-        expected = ([(c["column"], s) for c in manifest.get("columns", []) for s in seeds] if manifest else
-                    list(found))
+    expected = expected_jobs({**manifest, "seeds": seeds}) if manifest else list(found)
     for k in found:
         if k not in expected:
             expected.append(k)

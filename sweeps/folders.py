@@ -85,10 +85,18 @@ class CollectError(ValueError):
 MANIFEST_KEYS = ("name", "table", "dataset", "profile")  # what pieces of one table must agree on
 
 
+def expected_jobs(manifest: dict) -> list[tuple[str, int]]:
+    """The (column, seed) pairs a manifest expects: its ``expected`` list (``sweeps.run`` writes
+    ``{"column", "seed"}`` records), else its columns × seeds."""
+    if manifest.get("expected") is not None:
+        return [(e["column"], e["seed"]) for e in manifest["expected"]]
+    return [(c["column"], s) for c in manifest.get("columns", []) for s in manifest.get("seeds") or []]
+
+
 def merge_manifests(manifests: list[dict]) -> dict:
     """One manifest for the pieces of one table (e.g. seeds 0-2 and 3-4 run as two sweeps): the same name,
     table, dataset and profile; columns in the first piece's order (then new ones); ``seeds`` the union;
-    ``expected`` the (column, seed) pairs each piece expected."""
+    ``expected`` the (column, seed) pairs each piece expected, as ``sweeps.run`` writes them."""
     present = [m for m in manifests if m]
     if not present:
         return {}
@@ -107,9 +115,8 @@ def merge_manifests(manifests: list[dict]) -> dict:
         for s in m.get("seeds") or []:
             if s not in seeds:
                 seeds.append(s)
-        for c in m.get("columns", []):
-            for s in m.get("seeds") or []:
-                if (c["column"], s) not in expected:
-                    expected.append((c["column"], s))
+        for column, seed in expected_jobs(m):
+            if {"column": column, "seed": seed} not in expected:
+                expected.append({"column": column, "seed": seed})
     merged.update(columns=columns, seeds=sorted(seeds), expected=expected)
     return merged

@@ -13,7 +13,7 @@ columns:
   - {column: priors5_episode, paper: null}  # not in the paper (#8): 5 priors + the episode prior
   - {column: pixels, paper: null}       # not in the paper (#8): raw image, 16 px (conf/method/pixels.yaml)
   - {column: pca, paper: null}          # not in the paper (#8): PCA of the training images (conf/method/pca.yaml)
-seeds: [0, 1, 2]              # reported seeds 0-2 only: ~45 min a seed triple on 2 cores (docs/results)
+seeds: [0, 1, 2, 3, 4]        # reported seeds; ~16 min a seed on 2 cores: run it in pieces (seeds=0,1,2, then 3,4) and `srl-collect A B`
 profiles:
   cpu: [profile=cpu]
   paper: [profile=paper, trainer=gpu]

@@ -58,7 +58,7 @@ def test_definitions_name_paper_methods_and_columns():
     paper = {(int(r["table"]), r["method"]) for r in _csv(ROOT / "sweeps" / "paper_tables.csv")}
     for name in TABLES:
         d = yaml.safe_load((ROOT / "sweeps" / f"{name}.yaml").read_text())
-        assert d["seeds"] == {"smoke": [0], "table4": [0, 1, 2]}.get(name, [0, 1, 2, 3, 4])  # the reported seeds
+        assert d["seeds"] == {"smoke": [0]}.get(name, [0, 1, 2, 3, 4])  # the reported seeds
         assert set(d["profiles"]) == {"cpu", "paper"} and "trainer=gpu" in d["profiles"]["paper"]
         for c in d["columns"]:
             assert c["column"] in COLS
@@ -237,8 +237,9 @@ def test_collector_merges_the_pieces_of_one_table(tmp_path):
     first, second, out = tmp_path / "s01", tmp_path / "s2", tmp_path / "merged"
     for folder, seeds in ((first, [0, 1]), (second, [2])):
         folder.mkdir()
-        (folder / "sweep.json").write_text(json.dumps({"name": "t", "table": 2, "dataset": "d", "profile": "cpu",
-                                                       "columns": cols, "seeds": seeds, "started": str(seeds)}))
+        (folder / "sweep.json").write_text(json.dumps({  # as sweeps.run writes it: the expected (column, seed)s
+            "name": "t", "table": 2, "dataset": "d", "profile": "cpu", "columns": cols, "seeds": seeds,
+            "started": str(seeds), "expected": [{"column": c["column"], "seed": s} for c in cols for s in seeds]}))
         for s in seeds:
             _job(folder, f"{s}_gt", "ground_truth", s, {"status": "ok", "val": {"knn_mse_ratio": 1.0}})
             _job(folder, f"{s}_p5", "priors5_freeze3", s, {"status": "ok", "val": {"knn_mse_ratio": 2.0 * (s + 1)}})
