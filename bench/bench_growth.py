@@ -28,8 +28,8 @@ import torch
 
 from bench.loop_common import DEFAULT_DATA, build, load_avg, time_loop
 from sim.format import load_dataset, write_dataset
+from srl.backbones import CNNEncoder, ResNetEncoder, preprocess
 from srl.metrics import knn_mse
-from srl.models import CNNEncoder, ResNetEncoder, preprocess
 
 
 def tile_dataset(src: str, factor: int, out: Path) -> Path:

@@ -18,7 +18,7 @@ import time
 
 import torch
 
-from srl.models import CNNEncoder, ResNetEncoder
+from srl.backbones import CNNEncoder, ResNetEncoder
 
 CONFIGS = [
     # name, factory, image size, batch

@@ -20,8 +20,8 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from lightning.pytorch.callbacks import Callback
 
+from srl.backbones import preprocess
 from srl.build import build_datamodule, build_module, resolve_precision
-from srl.models import preprocess
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_DATA = "data/static_button_distractors-64px"  # the default data_root of srl-train

@@ -1,10 +1,10 @@
 """The denoising-autoencoder baseline's decoder and wrapper (plain PyTorch ``nn.Module``s).
 
 * :class:`ConvDecoder` - state -> image, 5 transposed convolutions (the paper's "5 deconvolution layers").
-* :class:`DenoisingAutoencoder` - any encoder of :mod:`srl.models` + a decoder; Gaussian input noise in
+* :class:`DenoisingAutoencoder` - any encoder of :mod:`srl.backbones` + a decoder; Gaussian input noise in
   training mode.
 
-No Lightning or Hydra here; :class:`srl.module.SRLModule` builds them for ``method=autoencoder``.
+No Lightning or Hydra here; :class:`srl.methods.autoencoder.AutoencoderModule` builds them for ``method=autoencoder``.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import torch
 from torch import Tensor, nn
 
-from srl.models import _check_state_dim
+from srl.backbones.base import check_state_dim
 
 __all__ = ["ConvDecoder", "DenoisingAutoencoder"]
 
@@ -40,7 +40,7 @@ class ConvDecoder(nn.Module):
         output_activation: str | None = None,
     ) -> None:
         super().__init__()
-        self.state_dim = _check_state_dim(state_dim)
+        self.state_dim = check_state_dim(state_dim)
         channels = tuple(int(c) for c in channels)
         if len(channels) != 5 or min(channels) < 1:
             raise ValueError(f"ConvDecoder needs 5 positive channel counts (5 deconvs), got {channels!r}")

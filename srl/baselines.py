@@ -18,7 +18,6 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-METHODS = ("pixels", "pca")
 DEFAULT_RESOLUTION = {"pixels": 16, "pca": 32}
 
 
@@ -117,8 +116,9 @@ class FixedRepresentation:
     modules, so :func:`srl.evaluation.encode_frames` evaluates it like an encoder."""
 
     def __init__(self, method: str, state_dim: int, resolution: int | None = None):
-        if method not in METHODS:
-            raise ValueError(f"method.name: {method!r} is not a fixed representation ({', '.join(METHODS)})")
+        if method not in DEFAULT_RESOLUTION:
+            raise ValueError(f"method.name: {method!r} is not a fixed representation "
+                             f"({', '.join(DEFAULT_RESOLUTION)})")
         self.method, self.state_dim = method, int(state_dim)
         self.resolution = int(resolution or DEFAULT_RESOLUTION[method])
         self.pca = PCA(self.state_dim) if method == "pca" else None

@@ -11,13 +11,11 @@ import lightning as L
 from hydra.utils import to_absolute_path
 from omegaconf import OmegaConf
 
-from srl.baselines import METHODS as BASELINES
-from srl.baselines import FixedRepresentation, pixel_weights
+from srl.baselines import FixedRepresentation
 from srl.config import ConfigError, generate_command
 from srl.data import SRLDataModule
-from srl.module import MODULES
+from srl.methods import METHODS
 
-NO_TRAINING = ("ground_truth", "untrained", *BASELINES)  # no Trainer.fit; pixels/pca: srl/baselines.py
 # absolute, so that the console script finds the configs from any working directory
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
@@ -112,53 +110,38 @@ def reference_tolerance(cfg) -> list[float] | None:
 
 
 def build_datamodule(cfg, path: Path) -> SRLDataModule:
-    method = cfg.method.name
-    frames = method in ("supervised", "autoencoder", *BASELINES)
+    spec = METHODS[cfg.method.name]
     batch = int(cfg.method.get("batch_size") or cfg.batch_size)
-    uses_ref = method == "priors" and float(cfg.priors.weights.get("reference_point", 0)) > 0
+    uses_ref = spec.priors and float(cfg.priors.weights.get("reference_point", 0)) > 0
     return SRLDataModule(
-        path=str(path), mode="frames" if frames else "transitions", batch_size=batch,
+        path=str(path), mode=spec.data, batch_size=batch,
         groups_per_batch=max(1, batch // 8), val_fraction=float(cfg.dataset.val_fraction),
         action_match=cfg.dataset.action_match, action_precision=float(cfg.dataset.action_precision),
         reference=cfg.dataset.reference if uses_ref else None,
-        reference_mode=cfg.priors.reference.mode if method == "priors" else "adhoc",
-        reference_tolerance=reference_tolerance(cfg) if method == "priors" else None,
+        reference_mode=cfg.priors.reference.mode if spec.priors else "adhoc",
+        reference_tolerance=reference_tolerance(cfg) if spec.priors else None,
         seed=int(cfg.seed), num_workers=int(cfg.num_workers))
 
 
-def build_module(cfg, dm: SRLDataModule) -> L.LightningModule | FixedRepresentation:
-    method = cfg.method.name
+def encoder_kwargs(cfg) -> dict:
+    """The keyword arguments of :class:`srl.methods.encoder.EncoderModule` (the encoder and its optimiser) from the
+    config: what every method's builder passes on."""
     pretrained = cfg.backbone.pretrained
     if isinstance(pretrained, str):
         pretrained = to_absolute_path(pretrained)
-    common = dict(backbone=cfg.backbone.name, state_dim=int(cfg.state_dim), freeze=int(cfg.backbone.freeze),
-                  pretrained=pretrained, hidden=int(cfg.backbone.hidden), normalize=cfg.backbone.normalize,
-                  image_size=int(cfg.image_size), lr=float(cfg.lr), lr_decay=float(cfg.lr_decay),
-                  weight_decay=float(cfg.weight_decay), channels_last=bool(cfg.channels_last),
-                  frozen_cache=str(cfg.backbone.get("frozen_cache", "off")),
-                  frozen_cache_mb=float(cfg.backbone.get("frozen_cache_mb", 1024)),
-                  encoder_kwargs={"pool_size": int(cfg.backbone.pool_size)} if cfg.backbone.get("pool_size") else None)
-    if method == "priors":
-        ref = dm.reference
-        return MODULES[method](
-            weights=OmegaConf.to_container(cfg.priors.weights), action_match=cfg.dataset.action_match,
-            action_precision=float(cfg.dataset.action_precision),
-            action_tolerance=float(cfg.dataset.action_tolerance),
-            cross_episode_only=bool(cfg.priors.cross_episode_only),
-            reference_point=None if ref is None else ref.point.tolist(),
-            reference_tolerance=None if ref is None else ref.tolerance.tolist(), **common)
-    if method == "supervised":
-        return MODULES[method](gt_mean=dm.gt_mean.tolist(), gt_std=dm.gt_std.tolist(), **common)
-    if method == "autoencoder":
-        weighting = bool(cfg.method.get("pixel_weighting", False))
-        module = MODULES[method](noise_std=float(cfg.method.noise_std), pixel_weighting=weighting, **common)
-        if weighting:  # from the training frames only
-            module.set_pixel_weight(pixel_weights(dm.data.frames, dm.train_frames))
-        return module
-    if method in BASELINES:  # fixed representations; PCA is fitted on the training frames only
-        return FixedRepresentation(method, int(cfg.state_dim), cfg.method.get("resolution")).fit(
-            dm.data.frames, dm.train_frames)
-    return MODULES[method](**common)
+    return dict(backbone=cfg.backbone.name, state_dim=int(cfg.state_dim), freeze=int(cfg.backbone.freeze),
+                pretrained=pretrained, hidden=int(cfg.backbone.hidden), normalize=cfg.backbone.normalize,
+                image_size=int(cfg.image_size), lr=float(cfg.lr), lr_decay=float(cfg.lr_decay),
+                weight_decay=float(cfg.weight_decay), channels_last=bool(cfg.channels_last),
+                frozen_cache=str(cfg.backbone.get("frozen_cache", "off")),
+                frozen_cache_mb=float(cfg.backbone.get("frozen_cache_mb", 1024)),
+                encoder_kwargs={"pool_size": int(cfg.backbone.pool_size)} if cfg.backbone.get("pool_size") else None)
+
+
+def build_module(cfg, dm: SRLDataModule) -> L.LightningModule | FixedRepresentation | None:
+    """The method's system (:data:`srl.methods.METHODS`); None for a method with no model (the ground truth)."""
+    spec = METHODS[cfg.method.name]
+    return None if spec.build is None else spec.build(cfg, dm, encoder_kwargs(cfg))
 
 
 def build_loggers(cfg, run_dir: Path, resumed: bool):
@@ -179,7 +162,7 @@ def build_loggers(cfg, run_dir: Path, resumed: bool):
             config=OmegaConf.to_container(cfg, resolve=True)))
     tbcfg = cfg.logger.get("tensorboard")
     if tbcfg:
-        from srl.dashboard import RunTensorBoardLogger
+        from srl.loggers import RunTensorBoardLogger
 
         loggers.append(RunTensorBoardLogger(
             save_dir=str(run_dir), version="tensorboard_resumed" if resumed else "tensorboard",

@@ -10,7 +10,7 @@ import numpy as np
 import torch
 from lightning.pytorch.utilities import rank_zero_info
 
-from srl.dashboard import log_figure
+from srl.loggers import log_figure
 from srl.metrics import knn_mse
 from srl.plots import state_space_figure
 

@@ -1,14 +1,15 @@
-"""Checks of a composed training config, before any work: every message names the offending key."""
+"""Checks of a composed training config, before any work: every message names the offending key. Method and
+backbone names, freeze depths and each method's own checks come from the registries (:data:`srl.methods.METHODS`,
+:data:`srl.backbones.BACKBONES`, :data:`srl.priors.PRIORS` through the priors method's check)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from srl.backbones import BACKBONES
 from srl.errors import UserError
-from srl.module import PRIOR_NAMES
+from srl.methods import METHODS
 
-METHODS = ("priors", "supervised", "autoencoder", "ground_truth", "untrained", "pixels", "pca")
-BACKBONE_DEPTH = {"resnet18": 8, "cnn": 5}
 ACTION_MATCH = ("exact", "round", "tolerance")
 
 
@@ -31,12 +32,12 @@ def check_config(cfg, dataset_dir: Path | None = None) -> None:
     if _num(cfg, "state_dim") < 1:
         fail("state_dim", f"must be >= 1, got {cfg.state_dim}")
     name = cfg.backbone.name
-    if name not in BACKBONE_DEPTH:
-        fail("backbone.name", f"unknown backbone {name!r}; expected one of {', '.join(BACKBONE_DEPTH)}")
-    depth = BACKBONE_DEPTH[name]
-    if not 0 <= _num(cfg, "backbone.freeze") <= depth:
-        fail("backbone.freeze", f"{cfg.backbone.freeze} is outside 0..{depth} for {name} "
-             f"({'conv1, bn1, relu, maxpool, layer1..layer4' if name == 'resnet18' else 'its 5 conv blocks'})")
+    if name not in BACKBONES:
+        fail("backbone.name", f"unknown backbone {name!r}; expected one of {', '.join(BACKBONES)}")
+    backbone = BACKBONES[name]
+    if not 0 <= _num(cfg, "backbone.freeze") <= backbone.depth:
+        fail("backbone.freeze", f"{cfg.backbone.freeze} is outside 0..{backbone.depth} for {name} "
+             f"({backbone.children})")
     if cfg.backbone.get("frozen_cache", "off") not in ("auto", "on", "off"):
         fail("backbone.frozen_cache", f"expected auto, on or off, got {cfg.backbone.frozen_cache!r}")
     if _num(cfg, "image_size") < 32 or _num(cfg, "image_size") % 32:
@@ -50,17 +51,11 @@ def check_config(cfg, dataset_dir: Path | None = None) -> None:
         fail("callbacks.evaluate", f"expected last or best, got {cfg.callbacks.evaluate!r}")
     if cfg.dataset.action_match not in ACTION_MATCH:
         fail("dataset.action_match", f"expected one of {', '.join(ACTION_MATCH)}, got {cfg.dataset.action_match!r}")
-    if method == "priors":
-        weights = cfg.priors.weights
-        for k, v in weights.items():
-            if k not in PRIOR_NAMES:
-                fail(f"priors.weights.{k}", f"unknown prior; known priors: {', '.join(PRIOR_NAMES)}")
-            if v is None or _num(cfg, f"priors.weights.{k}", float) < 0:
-                fail(f"priors.weights.{k}", f"weights must be >= 0, got {v}")
-        if not any(float(v) > 0 for v in weights.values()):
-            fail("priors.weights", "all weights are 0: enable at least one prior")
-        if cfg.priors.reference.mode not in ("adhoc", "random"):
-            fail("priors.reference.mode", f"expected adhoc or random, got {cfg.priors.reference.mode!r}")
+    if METHODS[method].check is not None:
+        try:
+            METHODS[method].check(cfg)
+        except ValueError as e:  # "<key>: <message>"
+            raise ConfigError(str(e)) from None
     if dataset_dir is not None and not (dataset_dir / "dataset.json").exists() and not cfg.dataset.auto_generate:
         fail("dataset.dir", f"no dataset at {dataset_dir}; generate it with `{generate_command(cfg)}` "
              "(or pass dataset.auto_generate=true)")

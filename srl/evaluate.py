@@ -8,10 +8,10 @@ import json
 import sys
 from pathlib import Path
 
-from srl.baselines import METHODS as BASELINES
 from srl.build import build_datamodule, build_module
 from srl.errors import CheckpointError, exit_user_error, user_error_message
 from srl.evaluation import evaluate_module, load_run
+from srl.methods import METHODS
 
 PROG = "srl-evaluate"
 
@@ -38,8 +38,9 @@ def evaluate(args) -> int:
     if not target.exists():
         exit_user_error(PROG, f"{target}: no such run folder or checkpoint")
     cfg, run_dir, module = load_run(target)
-    if module is None and cfg.method.name == "untrained":
-        exit_user_error(PROG, f"{run_dir}: untrained runs keep no checkpoint; rerun srl-train method=untrained")
+    spec = METHODS[cfg.method.name]
+    if module is None and spec.module is not None and not spec.trains and not spec.refit:
+        exit_user_error(PROG, f"{run_dir}: {spec.name} runs keep no checkpoint; rerun srl-train method={spec.name}")
     old = run_dir / "metrics.json"
     try:
         base = json.loads(old.read_text()) if old.exists() else {}
@@ -48,7 +49,7 @@ def evaluate(args) -> int:
     data_dir = (base.get("config") or {}).get("dataset_dir") or str(cfg.dataset.dir)
     dm = build_datamodule(cfg, Path(data_dir))
     dm.setup("fit")
-    if module is None and cfg.method.name in BASELINES:  # no checkpoint: refit (deterministic) on the training frames
+    if module is None and spec.refit:  # no checkpoint: refit (deterministic) on the training frames
         module = build_module(cfg, dm)
     out = Path(args.out) if args.out else run_dir
     out.mkdir(parents=True, exist_ok=True)

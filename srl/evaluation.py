@@ -6,7 +6,7 @@ which calls :func:`evaluate_module` at its end.  Writes into the run folder:
 - ``metrics.json``: ``{"val": {...}, "train": {...}, "all": {...}}`` with knn_mse, knn_mse_floor,
   knn_mse_ratio, nieqa_local/global, gt_corr_mean, seq_cluster_{learned,gt,ratio}, (val) linear_probe_r2
   and (val, train), per reference point of the dataset (``reference_points``), reference_offset_<name> and
-  its ground-truth floor reference_offset_<name>_gt (:mod:`srl.diagnostics`).
+  its ground-truth floor reference_offset_<name>_gt (:mod:`srl.reference_offset`).
   ``val``: the held-out sequences (our main figure); ``train``: the training sequences, what the paper's
   KNN-MSE script scored (the split the paper's values are compared with); ``all``: every frame;
 - ``states.npz``: the learned state of every frame (``states``) with ``episode``, ``state`` (ground truth)
@@ -23,12 +23,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from srl.dashboard import log_figure
-from srl.diagnostics import reference_offset
+from srl.backbones import IMAGENET_MEAN, IMAGENET_STD
+from srl.loggers import log_figure
 from srl.metrics import all_metrics, knn_indices
-from srl.models import IMAGENET_MEAN, IMAGENET_STD
 from srl.pairs import at_reference
 from srl.plots import neighbour_grid_figure, reconstruction_figure, state_space_figure
+from srl.reference_offset import reference_offset
 
 NIEQA_MAX_DIM = 16
 
@@ -73,7 +73,8 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
         "reference_points": reference_points(dm),
         "k": k, "num_frames": {"all": int(len(gt)), "val": int(len(va)), "train": int(len(tr))},
     }
-    for name, ref in metrics["reference_points"].items():  # srl.diagnostics: what the states do to a sequence offset
+    # srl.reference_offset: what the states do to a sequence offset
+    for name, ref in metrics["reference_points"].items():
         at = at_reference(torch.from_numpy(gt), torch.tensor(ref["point"]), torch.tensor(ref["tolerance"])).numpy()
         for split, idx in (("val", va), ("train", tr)):
             metrics[split][f"reference_offset_{name}"] = reference_offset(states[idx], ep[idx], at[idx])["ratio"]
@@ -161,7 +162,7 @@ def load_run(target: Path):
     from omegaconf import OmegaConf
 
     from srl.errors import CheckpointError, check_checkpoint
-    from srl.module import MODULES
+    from srl.methods import METHODS
 
     run_dir = target.parent.parent if target.is_file() else target
     cfg_file = run_dir / ".hydra" / "config.yaml"
@@ -175,14 +176,16 @@ def load_run(target: Path):
         first = "best-*.ckpt" if cfg.callbacks.get("evaluate", "last") == "best" else "last.ckpt"
         cands = sorted(ckdir.glob(first)) or sorted(ckdir.glob("*.ckpt"))
         ckpt = cands[-1] if cands else None
-    module = None
-    if cfg.method.name not in ("ground_truth", "pixels", "pca"):  # pixels/pca: srl-evaluate rebuilds them
+    module, spec = None, METHODS.get(cfg.method.name)
+    if spec is None:
+        raise CheckpointError(f"{cfg_file}: unknown method.name {cfg.method.name!r}; known: {', '.join(METHODS)}")
+    if spec.module is not None and not spec.refit:  # refit (pixels, pca): srl-evaluate rebuilds them
         if ckpt is None:
-            if cfg.method.name != "untrained":
+            if spec.trains:  # a method with no training (untrained) keeps no checkpoint
                 raise CheckpointError(f"{run_dir}/checkpoints: no checkpoint to evaluate")
         else:
             check_checkpoint(ckpt)
-            module = MODULES[cfg.method.name].load_from_checkpoint(ckpt, map_location="cpu")
+            module = spec.module.load_from_checkpoint(ckpt, map_location="cpu")
     return cfg, run_dir, module
 
 

@@ -1,14 +1,14 @@
 """Frozen-prefix cache: the output of an encoder's frozen layers, computed once per frame of a dataset.
 
 An encoder's frozen prefix (``backbone.freeze`` leading ResNet children or CNN blocks; see
-:meth:`srl.models._FreezableEncoder.frozen_prefix`) has no trainable parameter and its BatchNorms stay in
+:meth:`srl.backbones.base.FreezableEncoder.frozen_prefix`) has no trainable parameter and its BatchNorms stay in
 eval mode, so for a *clean* input frame its output never changes during training. With a deep prefix
 (ResNet18 frozen through layer2 or layer3) that output is most of the forward cost, and the backward
 pass never enters it: computing it once per frame and training the rest from the cache gives the same
 losses and weights (up to float rounding) at a fraction of the step time.
 
 Not correct when the encoder input is not a fixed function of the frame (the denoising autoencoder adds
-noise to it): the module decides (``srl.module.EncoderModule.cache_allowed``).
+noise to it): the module decides (``srl.methods.encoder.EncoderModule.cache_allowed``).
 
 ``decide(...)`` says whether to build one (``mode``: "auto" | "on" | "off", a memory budget), and
 :class:`FrozenPrefixCache` holds it: one tensor ``[N_frames, C, H, W]`` in the prefix's output dtype (bf16 under
@@ -23,13 +23,9 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-__all__ = ["AUTO_MIN_FREEZE", "CACHE_MODES", "FrozenPrefixCache", "decide", "prefix_output"]
+__all__ = ["CACHE_MODES", "FrozenPrefixCache", "decide", "prefix_output"]
 
 CACHE_MODES = ("auto", "on", "off")
-#: ``mode=auto`` builds the cache from this freeze depth on: ResNet18 frozen through layer2 (6 of
-#: conv1, bn1, relu, maxpool, layer1..4; docs/benchmarks.md has the freeze-depth sweep). The small CNN's
-#: blocks are cheap and its prefix maps large: never automatic.
-AUTO_MIN_FREEZE = {"ResNetEncoder": 6}
 
 
 def prefix_output(encoder: nn.Module, example: Tensor) -> Tensor:
@@ -48,9 +44,11 @@ def decide(encoder: nn.Module, mode: str, n_frames: int, bytes_per_frame: int, b
         return False, "off (backbone.frozen_cache=off)"
     if freeze == 0 or not hasattr(encoder, "trainable_rest"):
         return False, "off (nothing frozen)"
-    if mode == "auto" and freeze < AUTO_MIN_FREEZE.get(kind, 10**9):
+    # the depth where caching pays is the backbone's (srl.backbones.registry: auto_cache_min_freeze)
+    auto_from = getattr(encoder, "auto_cache_min_freeze", None)
+    if mode == "auto" and freeze < (10**9 if auto_from is None else auto_from):
         return False, (f"off (auto: {kind} freeze={freeze} is below the depth where caching pays, "
-                       f"{AUTO_MIN_FREEZE.get(kind, 'never automatic')}; backbone.frozen_cache=on forces it)")
+                       f"{'never automatic' if auto_from is None else auto_from}; backbone.frozen_cache=on forces it)")
     need_mb = n_frames * bytes_per_frame / 2**20
     if need_mb > budget_mb:
         return False, (f"off: the frozen-prefix outputs of {n_frames} frames need {need_mb:.0f} MB, over "

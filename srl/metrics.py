@@ -36,7 +36,9 @@ Sequence clustering index
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
+
+from srl.neighbours import as_2d, check_k, check_same_n, knn
+from srl.nieqa import NotComputable, nieqa_global, nieqa_local
 
 __all__ = [
     "knn_indices",
@@ -46,84 +48,6 @@ __all__ = [
     "sequence_clustering_index",
     "all_metrics",
 ]
-
-
-# ----------------------------------------------------------------------------------------- helpers
-
-
-def _as_2d(x, name: str) -> np.ndarray:
-    a = np.asarray(x, dtype=np.float64)
-    if a.ndim == 1:
-        a = a[:, None]
-    if a.ndim != 2:
-        raise ValueError(f"{name} must be 1-D or 2-D (N, dim), got shape {a.shape}")
-    if a.shape[1] == 0:
-        raise ValueError(f"{name} has zero dimensions (shape {a.shape})")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return a
-
-
-def _check_k(k, n: int, what: str = "k") -> int:
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
-        raise ValueError(f"{what} must be an integer, got {k!r}")
-    k = int(k)
-    if k < 1:
-        raise ValueError(f"{what} must be >= 1, got {k}")
-    if n <= k:
-        raise ValueError(f"need more points than neighbours: N={n} <= {what}={k}")
-    return k
-
-
-def _check_same_n(*pairs: tuple[str, np.ndarray]) -> int:
-    n = pairs[0][1].shape[0]
-    for name, a in pairs[1:]:
-        if a.shape[0] != n:
-            raise ValueError(f"{pairs[0][0]} and {name} must have the same number of rows, got {n} and {a.shape[0]}")
-    return n
-
-
-BRUTE_FORCE_DIM = 16  # above this a kd-tree degenerates (pixels' 768-d states: > 10 min at 18 750 frames)
-
-
-def _knn_brute(points: np.ndarray, k: int, chunk: int = 1024) -> np.ndarray:
-    """Exact kNN by chunked distance products (float64): ‖a‖² + ‖b‖² − 2a·b per chunk of queries, self excluded
-    by index, neighbours sorted by (distance, index). For high-dimensional states, where a kd-tree is slower."""
-    x = np.asarray(points, dtype=np.float64)
-    n = x.shape[0]
-    sq = np.einsum("ij,ij->i", x, x)
-    out = np.empty((n, k), dtype=np.int64)
-    for start in range(0, n, chunk):
-        q = slice(start, min(start + chunk, n))
-        d = sq[q, None] + sq[None, :] - 2.0 * (x[q] @ x.T)
-        np.maximum(d, 0.0, out=d)
-        rows = np.arange(q.stop - q.start)
-        d[rows, rows + start] = np.inf
-        part = np.argpartition(d, k - 1, axis=1)[:, :k]
-        dist = np.take_along_axis(d, part, axis=1)
-        order = np.lexsort((part, dist), axis=1)
-        out[q] = np.take_along_axis(part, order, axis=1)
-    return out
-
-
-def _knn(points: np.ndarray, k: int, workers: int = 1) -> np.ndarray:
-    """Exact k nearest neighbours of every row of ``points`` among the others (self excluded by index)."""
-    n = points.shape[0]
-    if points.shape[1] > BRUTE_FORCE_DIM:
-        return _knn_brute(points, k)
-    tree = cKDTree(points)
-    # Queries in the tree's leaf order: consecutive queries walk the same nodes, which stay in cache (measured
-    # 1.5x faster at 100k points, ~3x at 1M, docs/benchmarks.md); each query's result does not depend on the order.
-    order = tree.indices
-    _, idx_sorted = tree.query(points[order], k=k + 1, workers=workers)
-    idx = np.empty((n, k + 1), dtype=np.int64)
-    idx[order] = np.asarray(idx_sorted, dtype=np.int64).reshape(n, k + 1)
-    drop = idx == np.arange(n)[:, None]
-    # with ties at distance 0 (duplicates), the query may not be among its own k+1 results:
-    # then all k+1 are valid neighbours and the farthest (last) one is dropped instead.
-    missing = ~drop.any(axis=1)
-    drop[missing, -1] = True
-    return idx[~drop].reshape(n, k)
 
 
 # ------------------------------------------------------------------------------------------ KNN-MSE
@@ -137,9 +61,9 @@ def knn_indices(states, k: int = 5, workers: int = 1) -> np.ndarray:
     dimensions 2-5; above ``BRUTE_FORCE_DIM`` dimensions (the pixels baseline) chunked distance products.
     ``workers`` is passed to cKDTree.query (-1 = all cores).
     """
-    x = _as_2d(states, "states")
-    k = _check_k(k, x.shape[0])
-    return _knn(x, k, workers=workers)
+    x = as_2d(states, "states")
+    k = check_k(k, x.shape[0])
+    return knn(x, k, workers=workers)
 
 
 def knn_mse(states, ground_truth, k: int = 5, workers: int = 1) -> float:
@@ -149,11 +73,11 @@ def knn_mse(states, ground_truth, k: int = 5, workers: int = 1) -> float:
     index); distances between ground-truth states are squared Euclidean. Lower is better; the
     floor is ``knn_mse(ground_truth, ground_truth, k)``.
     """
-    x = _as_2d(states, "states")
-    g = _as_2d(ground_truth, "ground_truth")
-    n = _check_same_n(("states", x), ("ground_truth", g))
-    k = _check_k(k, n)
-    nbr = _knn(x, k, workers=workers)
+    x = as_2d(states, "states")
+    g = as_2d(ground_truth, "ground_truth")
+    n = check_same_n(("states", x), ("ground_truth", g))
+    k = check_k(k, n)
+    nbr = knn(x, k, workers=workers)
     diff = g[nbr] - g[:, None, :]
     return float(np.einsum("nkd,nkd->", diff, diff) / (n * k))
 
@@ -166,9 +90,9 @@ def gt_correlation(states, ground_truth) -> dict:
 
     Constant columns (either side) have correlation 0, never NaN.
     """
-    x = _as_2d(states, "states")
-    g = _as_2d(ground_truth, "ground_truth")
-    n = _check_same_n(("states", x), ("ground_truth", g))
+    x = as_2d(states, "states")
+    g = as_2d(ground_truth, "ground_truth")
+    n = check_same_n(("states", x), ("ground_truth", g))
     if n < 2:
         raise ValueError("need at least 2 points for a correlation")
 
@@ -194,12 +118,12 @@ def linear_probe_r2(train_states, train_gt, test_states, test_gt, alpha: float =
     from sklearn.metrics import r2_score
     from sklearn.preprocessing import StandardScaler
 
-    xtr = _as_2d(train_states, "train_states")
-    gtr = _as_2d(train_gt, "train_gt")
-    xte = _as_2d(test_states, "test_states")
-    gte = _as_2d(test_gt, "test_gt")
-    _check_same_n(("train_states", xtr), ("train_gt", gtr))
-    _check_same_n(("test_states", xte), ("test_gt", gte))
+    xtr = as_2d(train_states, "train_states")
+    gtr = as_2d(train_gt, "train_gt")
+    xte = as_2d(test_states, "test_states")
+    gte = as_2d(test_gt, "test_gt")
+    check_same_n(("train_states", xtr), ("train_gt", gtr))
+    check_same_n(("test_states", xte), ("test_gt", gte))
     if xtr.shape[1] != xte.shape[1] or gtr.shape[1] != gte.shape[1]:
         raise ValueError("train and test splits must have the same dimensions")
     if xte.shape[0] < 2:
@@ -216,13 +140,13 @@ def sequence_clustering_index(states, ground_truth, episode, k: int = 10) -> dic
     Returns ``{"learned": f_l, "ground_truth": f_gt, "ratio": f_l / f_gt}`` (ratio NaN when
     f_gt = 0). > 1 means the representation groups frames by sequence more than the true state does.
     """
-    x = _as_2d(states, "states")
-    g = _as_2d(ground_truth, "ground_truth")
+    x = as_2d(states, "states")
+    g = as_2d(ground_truth, "ground_truth")
     ep = np.asarray(episode).reshape(-1)
-    n = _check_same_n(("states", x), ("ground_truth", g), ("episode", ep[:, None]))
-    k = _check_k(k, n)
-    f_l = float(np.mean(ep[_knn(x, k)] == ep[:, None]))
-    f_g = float(np.mean(ep[_knn(g, k)] == ep[:, None]))
+    n = check_same_n(("states", x), ("ground_truth", g), ("episode", ep[:, None]))
+    k = check_k(k, n)
+    f_l = float(np.mean(ep[knn(x, k)] == ep[:, None]))
+    f_g = float(np.mean(ep[knn(g, k)] == ep[:, None]))
     ratio = f_l / f_g if f_g > 0 else float("nan")
     return {"learned": f_l, "ground_truth": f_g, "ratio": ratio}
 
@@ -256,10 +180,10 @@ def all_metrics(
     the same subsample size). ``probe_split`` = (train_states, train_gt): the probe is fitted on
     that split and scored on ``states``/``ground_truth`` (the held-out split).
     """
-    x = _as_2d(states, "states")
-    g = _as_2d(ground_truth, "ground_truth")
+    x = as_2d(states, "states")
+    g = as_2d(ground_truth, "ground_truth")
     ep = np.asarray(episode).reshape(-1)
-    n = _check_same_n(("states", x), ("ground_truth", g), ("episode", ep[:, None]))
+    n = check_same_n(("states", x), ("ground_truth", g), ("episode", ep[:, None]))
     out: dict = {}
     out["knn_mse"] = knn_mse(x, g, k=k)
     out["knn_mse_floor"] = knn_mse(g, g, k=k)
@@ -271,7 +195,6 @@ def all_metrics(
             gs, xs = g[sub], x[sub]
         else:
             gs, xs = g, x
-        from srl.nieqa import NotComputable, nieqa_global, nieqa_local
 
         for key, fn, kw in (("nieqa_local", nieqa_local, {}),
                             ("nieqa_global", nieqa_global, {"max_representatives": nieqa_max_representatives,

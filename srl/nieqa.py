@@ -67,7 +67,7 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse import csgraph
 
-from srl.metrics import _as_2d, _check_k, _check_same_n, _knn
+from srl.neighbours import as_2d, check_k, check_same_n, knn
 
 __all__ = ["NotComputable", "asim", "nieqa_local", "nieqa_global", "nieqa"]
 
@@ -136,22 +136,22 @@ def asim(x, y, n_iter: int = 100) -> float:
     ``x`` (m, D) ground truth, ``y`` (m, d) representation; see the module docstring. 0 = Y is a
     rotation/reflection + translation of X followed by a per-learned-axis scaling; ≤ 1 always.
     """
-    xa = _as_2d(x, "x")
-    ya = _as_2d(y, "y")
-    _check_same_n(("x", xa), ("y", ya))
+    xa = as_2d(x, "x")
+    ya = as_2d(y, "y")
+    check_same_n(("x", xa), ("y", ya))
     return float(_asim_batch(xa[None], ya[None], n_iter=n_iter)[0])
 
 
 def nieqa_local(ground_truth, states, k: int = 10, n_iter: int = 100, chunk: int = 20000) -> float:
     """Local NIEQA: mean over points of ASIM between each ground-truth kNN neighbourhood (the point
     and its k nearest ground-truth neighbours) and the learned states of the same frames. 0 = perfect."""
-    g = _as_2d(ground_truth, "ground_truth")
-    x = _as_2d(states, "states")
-    n = _check_same_n(("ground_truth", g), ("states", x))
+    g = as_2d(ground_truth, "ground_truth")
+    x = as_2d(states, "states")
+    n = check_same_n(("ground_truth", g), ("states", x))
     if isinstance(k, (int, np.integer)) and not isinstance(k, bool) and 1 <= k and n <= k:
         raise NotComputable(f"{n} frames: needs more frames than neighbours (k={k})")
-    k = _check_k(k, n)
-    nb = np.concatenate([np.arange(n)[:, None], _knn(g, k)], axis=1)
+    k = check_k(k, n)
+    nb = np.concatenate([np.arange(n)[:, None], knn(g, k)], axis=1)
     vals = np.concatenate(
         [_asim_batch(g[nb[i : i + chunk]], x[nb[i : i + chunk]], n_iter=n_iter) for i in range(0, n, chunk)]
     )
@@ -163,7 +163,7 @@ def nieqa_local(ground_truth, states, k: int = 10, n_iter: int = 100, chunk: int
 def _representatives(g: np.ndarray, k: int, max_representatives: int, seed: int):
     """kNN graph of ``g`` (largest component), greedy-cover representatives, geodesic distances."""
     n = g.shape[0]
-    nbr = _knn(g, k)
+    nbr = knn(g, k)
     dist = np.linalg.norm(g[nbr] - g[:, None, :], axis=2)
     rows = np.repeat(np.arange(n), k)
     graph = sparse.coo_matrix((dist.ravel(), (rows, nbr.ravel())), shape=(n, n)).tocsr()
@@ -225,12 +225,12 @@ def nieqa_global(
     (kNN-graph shortest paths) among representative points and their learned states. 0 = perfect.
     Representatives: greedy cover of the ground-truth kNN neighbourhoods (seeded), capped at
     ``max_representatives``; see the module docstring."""
-    g = _as_2d(ground_truth, "ground_truth")
-    x = _as_2d(states, "states")
-    n = _check_same_n(("ground_truth", g), ("states", x))
+    g = as_2d(ground_truth, "ground_truth")
+    x = as_2d(states, "states")
+    n = check_same_n(("ground_truth", g), ("states", x))
     if isinstance(k, (int, np.integer)) and not isinstance(k, bool) and 1 <= k and n <= k:
         raise NotComputable(f"{n} frames: needs more frames than neighbours (k={k})")
-    k = _check_k(k, n)
+    k = check_k(k, n)
     if max_representatives < 3:
         raise ValueError(f"max_representatives must be >= 3, got {max_representatives}")
     reps, geo = _representatives(g, k, max_representatives, seed)

@@ -8,23 +8,36 @@ sim(a, b) = exp(−‖a − b‖²).  Pair selection (same action, reward change
 Every loss is a mean over transitions or pairs.  When there is nothing to average (no pairs, empty
 batch) it returns a zero that is still attached to the autograd graph (``x.sum() * 0``) instead of
 NaN, so ``loss.backward()`` always works and yields finite gradients.
+
+The registry :data:`PRIORS` (name -> :class:`Prior`: its loss on one step's states, the pair sets it reads, the
+learnt part it needs, if any) is what ``priors.weights.<name>`` refers to: the LightningModule
+(:mod:`srl.module`) evaluates every registered prior with a weight > 0 and the config checks
+(:func:`check_weights`) read the names from it. A new prior is a function here with ``@register_prior``
+(docs/extending.md). The episode prior's discriminator and gradient-reversal layer are here too: plain PyTorch,
+no Lightning or Hydra.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 
 import torch
-from torch import Tensor
+from torch import Tensor, nn
 
 __all__ = [
     "PRIORS",
+    "EpisodeDiscriminator",
+    "Prior",
+    "StepStates",
     "causality",
+    "check_weights",
     "episode_discrimination",
-    "prior_losses",
     "proportionality",
     "reference_point",
+    "register_prior",
     "repeatability",
+    "reverse_gradient",
     "safe_norm",
     "temporal",
 ]
@@ -114,7 +127,7 @@ def episode_discrimination(logits: Tensor, same: Tensor) -> Tensor:
         L_ep = −E[ y log σ(z) + (1 − y) log(1 − σ(z)) ],   z = D(s_i, s_j),  y = 1[episode_i = episode_j].
 
     logits: [P] discriminator outputs z; same: [P] 0/1 (or bool) labels y.  The discriminator minimises it;
-    the encoder, through a gradient-reversal layer (:mod:`srl.module`), maximises it, so that states stop
+    the encoder, through a gradient-reversal layer (:func:`reverse_gradient`), maximises it, so that states stop
     carrying the sequence's identity.  log 2 for an uninformed discriminator (z = 0).
     """
     if logits.shape[0] == 0:
@@ -122,45 +135,139 @@ def episode_discrimination(logits: Tensor, same: Tensor) -> Tensor:
     return torch.nn.functional.binary_cross_entropy_with_logits(logits, same.to(logits.dtype))
 
 
-# name -> function; the argument lists differ, see prior_losses for a uniform entry point.
-PRIORS: dict[str, Callable[..., Tensor]] = {
-    "temporal": temporal,
-    "proportionality": proportionality,
-    "repeatability": repeatability,
-    "causality": causality,
-    "reference_point": reference_point,
-}
+# ----------------------------------------------------------------------------------------------
+# the episode prior's learnt part
+# ----------------------------------------------------------------------------------------------
+class _ReverseGradient(torch.autograd.Function):
+    """Identity forward; the gradient multiplied by −scale backward (Ganin & Lempitsky 2015)."""
+
+    @staticmethod
+    def forward(ctx, x, scale):
+        ctx.scale = float(scale)
+        return x.view_as(x)
+
+    @staticmethod
+    def backward(ctx, grad):
+        return -ctx.scale * grad, None
 
 
-def prior_losses(
-    s: Tensor,
-    s_next: Tensor,
-    same_action_pairs: Tensor,
-    causality_pairs: Tensor,
-    reference_pairs: Tensor | None = None,
-    names: tuple[str, ...] | list[str] | None = None,
-) -> dict[str, Tensor]:
-    """Evaluate the requested priors (default: all five, ``reference_point`` only if pairs are given).
+def reverse_gradient(x: Tensor, scale: float = 1.0) -> Tensor:
+    """Identity in the forward pass; multiplies the gradient by −``scale`` in the backward pass."""
+    return _ReverseGradient.apply(x, scale)
 
-    s, s_next: [B, D] learned states at t and t+1.  Returns {name: scalar loss}; weighting is the
-    caller's business.
-    """
-    if names is None:
-        names = [n for n in PRIORS if n != "reference_point" or reference_pairs is not None]
-    ds = s_next - s
-    empty = torch.zeros(0, 2, dtype=torch.long, device=s.device)
-    out: dict[str, Tensor] = {}
-    for name in names:
-        if name == "temporal":
-            out[name] = temporal(ds)
-        elif name == "proportionality":
-            out[name] = proportionality(ds, same_action_pairs)
-        elif name == "repeatability":
-            out[name] = repeatability(s, ds, same_action_pairs)
-        elif name == "causality":
-            out[name] = causality(s, causality_pairs)
-        elif name == "reference_point":
-            out[name] = reference_point(s, reference_pairs if reference_pairs is not None else empty)
-        else:
-            raise ValueError(f"unknown prior {name!r}; expected one of {sorted(PRIORS)}")
+
+class EpisodeDiscriminator(nn.Module):
+    """Logit that two states (s_i, s_j) come from the same sequence: the episode prior's adversary."""
+
+    def __init__(self, state_dim: int, hidden: int = 64):
+        super().__init__()
+        self.net = nn.Sequential(nn.Linear(2 * state_dim, hidden), nn.ReLU(),
+                                 nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1))
+
+    def forward(self, s_i: Tensor, s_j: Tensor) -> Tensor:
+        return self.net(torch.cat([s_i, s_j], -1))[:, 0]
+
+
+# ----------------------------------------------------------------------------------------------
+# the registry
+# ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class StepStates:
+    """What a prior sees of one training step: ``s_all`` [F, D] the states of the step's distinct frames, ``s``
+    [B, D] the states at t and ``ds`` [B, D] = s_{t+1} − s_t of its B transitions, and ``pairs``: name -> [P, 2]
+    index pairs (and label vectors) built by the module with :mod:`srl.pairs` (``same_action`` and
+    ``causality`` index transitions; ``reference``, ``reference_cross`` and ``episode`` (+ ``episode_same``)
+    index distinct frames)."""
+
+    s_all: Tensor
+    s: Tensor
+    ds: Tensor
+    pairs: Mapping[str, Tensor] = field(default_factory=dict)
+
+
+#: what a prior's loss returns: the scalar loss, or the loss and extra values to log as ``train/<key>``
+PriorLoss = Callable[[StepStates, "nn.Module | None"], "Tensor | tuple[Tensor, dict[str, Tensor]]"]
+
+
+@dataclass(frozen=True)
+class Prior:
+    """A registered prior: ``loss(states, head)``, the pair sets it reads (``pairs``; the module builds a set
+    only when an enabled prior needs it, except ``same_action`` and ``causality``, always built and logged), and
+    ``head``: a factory ``head(state_dim) -> nn.Module`` of its learnt part (optimised with the encoder), or
+    None."""
+
+    name: str
+    loss: PriorLoss
+    pairs: tuple[str, ...] = ()
+    head: Callable[[int], nn.Module] | None = None
+
+
+PRIORS: dict[str, Prior] = {}
+
+
+def register_prior(name: str, *, pairs: tuple[str, ...] = (), head: Callable[[int], nn.Module] | None = None):
+    """Function decorator: register ``loss(states: StepStates, head) -> Tensor`` as the prior ``name``
+    (``priors.weights.<name>``). Priors are weighted and summed in the order of registration."""
+
+    def add(loss: PriorLoss) -> PriorLoss:
+        if name in PRIORS and PRIORS[name].loss is not loss:
+            raise ValueError(f"prior {name!r} is already registered")
+        PRIORS[name] = Prior(name, loss, tuple(pairs), head)
+        return loss
+
+    return add
+
+
+def check_weights(weights: Mapping[str, object]) -> dict[str, float]:
+    """``priors.weights`` as {registered prior: float weight} (missing ones 0); a ValueError naming the key for
+    an unknown prior, a weight that is not a number >= 0, or all weights 0."""
+    out = {name: 0.0 for name in PRIORS}
+    for key, value in weights.items():
+        if key not in PRIORS:
+            raise ValueError(f"priors.weights.{key}: unknown prior; known priors: {', '.join(PRIORS)}")
+        try:
+            w = float(value)
+        except (TypeError, ValueError):
+            w = float("nan")
+        if not w >= 0:  # also NaN
+            raise ValueError(f"priors.weights.{key}: weights must be >= 0, got {value}")
+        out[key] = w
+    if not any(w > 0 for w in out.values()):
+        raise ValueError("priors.weights: all weights are 0: enable at least one prior")
     return out
+
+
+@register_prior("temporal")
+def _temporal(x: StepStates, head=None) -> Tensor:
+    return temporal(x.ds)
+
+
+@register_prior("proportionality", pairs=("same_action",))
+def _proportionality(x: StepStates, head=None) -> Tensor:
+    return proportionality(x.ds, x.pairs["same_action"])
+
+
+@register_prior("repeatability", pairs=("same_action",))
+def _repeatability(x: StepStates, head=None) -> Tensor:
+    return repeatability(x.s, x.ds, x.pairs["same_action"])
+
+
+@register_prior("causality", pairs=("causality",))
+def _causality(x: StepStates, head=None) -> Tensor:
+    return causality(x.s, x.pairs["causality"])
+
+
+@register_prior("reference_point", pairs=("reference",))
+def _reference_point(x: StepStates, head=None) -> Tensor:
+    return reference_point(x.s_all, x.pairs["reference"])
+
+
+@register_prior("episode", pairs=("episode",), head=EpisodeDiscriminator)
+def _episode(x: StepStates, head: nn.Module) -> tuple[Tensor, dict[str, Tensor]]:
+    """The discriminator descends the loss; the encoder, through the reversed gradient, ascends it."""
+    pr, same = x.pairs["episode"], x.pairs["episode_same"]
+    r = reverse_gradient(x.s_all)
+    logits = head(r[pr[:, 0]], r[pr[:, 1]])
+    # 0.5: the states no longer tell the discriminator which sequence they come from
+    logs = {"episode_discriminator_acc": ((logits > 0) == same).float().mean()} if len(pr) else {}
+    return episode_discrimination(logits, same), logs

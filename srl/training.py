@@ -18,7 +18,6 @@ from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import DictConfig, OmegaConf
 
 from srl.build import (
-    NO_TRAINING,
     build_callbacks,
     build_datamodule,
     build_loggers,
@@ -32,6 +31,7 @@ from srl.build import (
 from srl.config import check_config
 from srl.errors import CheckpointError, check_checkpoint
 from srl.evaluation import evaluate_module
+from srl.methods import METHODS
 
 
 def run(cfg: DictConfig) -> dict:
@@ -60,12 +60,12 @@ def run(cfg: DictConfig) -> dict:
 
         dm = build_datamodule(cfg, path)
         dm.setup("fit")
-        method = cfg.method.name
+        method, spec = cfg.method.name, METHODS[cfg.method.name]
         loggers = build_loggers(cfg, run_dir, resumed)
         best = None
-        module = build_module(cfg, dm) if method != "ground_truth" else None
+        module = build_module(cfg, dm)
         epochs = int(cfg.epochs)
-        if method not in NO_TRAINING:
+        if spec.trains:
             tcfg = OmegaConf.to_container(cfg.trainer, resolve=True)
             tcfg = {k: v for k, v in tcfg.items() if v is not None}
             min_steps = cfg.method.get("min_steps")
@@ -86,14 +86,14 @@ def run(cfg: DictConfig) -> dict:
             if cfg.callbacks.evaluate == "best" and best:
                 module = type(module).load_from_checkpoint(best, map_location="cpu")
         summary = {"dataset": cfg.dataset.name, "dataset_dir": str(path), "method": method,
-                   "priors": cfg.priors.name if method == "priors" else None,
-                   "priors_weights": OmegaConf.to_container(cfg.priors.weights) if method == "priors" else None,
+                   "priors": cfg.priors.name if spec.priors else None,
+                   "priors_weights": OmegaConf.to_container(cfg.priors.weights) if spec.priors else None,
                    "backbone": cfg.backbone.name, "freeze": int(cfg.backbone.freeze),
                    "pretrained": cfg.backbone.pretrained, "image_size": int(cfg.image_size),
                    "state_dim": int(cfg.state_dim), "seed": int(cfg.seed), "epochs": epochs,
                    "min_steps": cfg.method.get("min_steps"),
                    "batch_size": int(cfg.batch_size), "lr": float(cfg.lr), "best_checkpoint": best,
-                   "evaluated": "none" if method in NO_TRAINING else cfg.callbacks.evaluate,
+                   "evaluated": cfg.callbacks.evaluate if spec.trains else "none",
                    "sweep_name": cfg.sweep_name,
                    "representation": module.describe() if hasattr(module, "describe") else None,  # pixels, pca
                    "reference": None if dm.reference is None else

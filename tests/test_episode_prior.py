@@ -12,7 +12,8 @@ from hydra_utils import compose_train
 
 from srl import pairs as P
 from srl import priors
-from srl.module import PriorsModule, reverse_gradient
+from srl.methods.priors import PriorsModule
+from srl.priors import reverse_gradient
 from srl.training import run
 
 
@@ -54,15 +55,15 @@ def test_gradient_reversal():
 
 def test_discriminator_descends_and_encoder_ascends(tmp_path):
     m = PriorsModule(weights={"temporal": 0.0, "episode": 1.0}, state_dim=2, image_size=64)
-    assert m.episode_discriminator is not None
-    assert PriorsModule(weights={"temporal": 1.0}, state_dim=2).episode_discriminator is None
+    assert isinstance(m.prior_heads["episode"], priors.EpisodeDiscriminator)
+    assert "episode" not in PriorsModule(weights={"temporal": 1.0}, state_dim=2).prior_heads
     s_all = torch.randn(6, 2, requires_grad=True)
     pairs = {"episode": torch.tensor([[0, 1], [2, 3], [4, 5]]), "episode_same": torch.tensor([True, False, True])}
-    loss = m.prior_losses(s_all, {"idx_t": torch.tensor([0]), "idx_t1": torch.tensor([1])}, pairs)["episode"]
+    loss = m.prior_losses(s_all, {"idx_t": torch.tensor([0]), "idx_t1": torch.tensor([1])}, pairs)[0]["episode"]
     loss.backward()
     # the discriminator's gradient is that of the loss; the states' is its negative: compare with the plain loss
     s2 = s_all.detach().clone().requires_grad_(True)
-    plain = priors.episode_discrimination(m.episode_discriminator(s2[[0, 2, 4]], s2[[1, 3, 5]]),
+    plain = priors.episode_discrimination(m.prior_heads["episode"](s2[[0, 2, 4]], s2[[1, 3, 5]]),
                                           torch.tensor([1.0, 0.0, 1.0]))
     plain.backward()
     assert float(loss) == pytest.approx(float(plain))

@@ -7,10 +7,11 @@ import lightning as L
 import pytest
 import torch
 
+from srl.backbones import CNNEncoder, ResNetEncoder
 from srl.data import SRLDataModule
 from srl.feature_cache import FrozenPrefixCache, decide
-from srl.models import CNNEncoder, ResNetEncoder
-from srl.module import AutoencoderModule, PriorsModule
+from srl.methods.autoencoder import AutoencoderModule
+from srl.methods.priors import PriorsModule
 
 WEIGHTS = {"temporal": 1.0, "proportionality": 1.0, "repeatability": 1.0, "causality": 1.0}
 

@@ -248,14 +248,15 @@ def test_high_dimensional_knn_is_exact_and_matches_the_kd_tree():
     neighbours as the kd-tree, nearest first, self excluded, duplicates kept."""
     from scipy.spatial import cKDTree
 
-    from srl.metrics import BRUTE_FORCE_DIM, _knn_brute, knn_indices
+    from srl.metrics import knn_indices
+    from srl.neighbours import BRUTE_FORCE_DIM, knn_brute
 
     rng = np.random.default_rng(0)
     x = rng.normal(size=(300, BRUTE_FORCE_DIM + 8))
     got = knn_indices(x, k=5)
     _, want = cKDTree(x).query(x, k=6)
     np.testing.assert_array_equal(got, want[:, 1:])
-    np.testing.assert_array_equal(_knn_brute(x, 5, chunk=7), got)  # chunking does not matter
+    np.testing.assert_array_equal(knn_brute(x, 5, chunk=7), got)  # chunking does not matter
     dup = np.vstack([x[:1], x[:1], x[1:50]])
     idx = knn_indices(dup, k=3)
     assert idx[0, 0] == 1 and idx[1, 0] == 0  # the duplicate at distance 0 is the nearest, the query itself is not

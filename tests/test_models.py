@@ -9,7 +9,7 @@ import torch
 from torch import nn
 
 from srl.autoencoder import ConvDecoder, DenoisingAutoencoder
-from srl.models import (
+from srl.backbones import (
     IMAGENET_MEAN,
     IMAGENET_STD,
     RESNET_CHILDREN,

@@ -112,20 +112,32 @@ def test_temporal_empty_batch():
     assert loss.item() == 0.0
 
 
-def test_prior_losses_matches_functions():
+def test_registry_losses_match_the_functions():
     g = torch.Generator().manual_seed(0)
     s, s_next = torch.randn(6, 3, generator=g), torch.randn(6, 3, generator=g)
     same = torch.tensor([[0, 1], [2, 3], [4, 5]])
     caus = torch.tensor([[0, 1]])
     ref = torch.tensor([[2, 5]])
-    out = priors.prior_losses(s, s_next, same, caus, ref)
-    assert set(out) == set(priors.PRIORS)
     ds = s_next - s
+    x = priors.StepStates(s_all=s, s=s, ds=ds, pairs={"same_action": same, "causality": caus, "reference": ref})
+    assert list(priors.PRIORS)[:5] == ["temporal", "proportionality", "repeatability", "causality", "reference_point"]
+    out = {name: priors.PRIORS[name].loss(x, None) for name in list(priors.PRIORS)[:5]}
     assert out["temporal"] == priors.temporal(ds)
     assert out["proportionality"] == priors.proportionality(ds, same)
     assert out["repeatability"] == priors.repeatability(s, ds, same)
     assert out["causality"] == priors.causality(s, caus)
     assert out["reference_point"] == priors.reference_point(s, ref)
-    assert "reference_point" not in priors.prior_losses(s, s_next, same, caus)
-    with pytest.raises(ValueError):
-        priors.prior_losses(s, s_next, same, caus, names=["nope"])
+    assert priors.PRIORS["reference_point"].pairs == ("reference",)
+    assert priors.PRIORS["episode"].head is priors.EpisodeDiscriminator
+
+
+def test_check_weights_names_the_key():
+    assert priors.check_weights({"temporal": 1, "causality": "3"}) == {
+        **{k: 0.0 for k in priors.PRIORS}, "temporal": 1.0, "causality": 3.0}
+    for weights, match in (({"nope": 1.0}, r"priors\.weights\.nope: unknown prior"),
+                           ({"temporal": -1.0}, r"priors\.weights\.temporal: weights must be >= 0"),
+                           ({"temporal": "x"}, r"priors\.weights\.temporal: weights must be >= 0"),
+                           ({"temporal": float("nan")}, r"priors\.weights\.temporal"),
+                           ({"temporal": 0.0}, r"priors\.weights: all weights are 0")):
+        with pytest.raises(ValueError, match=match):
+            priors.check_weights(weights)

@@ -9,9 +9,9 @@ import torch
 from hydra_utils import compose_train
 from omegaconf import OmegaConf
 
+from srl.backbones import preprocess
 from srl.evaluate import main as evaluate_main
 from srl.evaluation import to_image
-from srl.models import preprocess
 from srl.plots import reconstruction_figure
 from srl.training import run
 
@@ -64,7 +64,7 @@ def test_pixel_weights_favour_the_pixels_that_change():
 
 
 def test_autoencoder_pixel_weighting_option(synthetic_dir, tmp_path):
-    from srl.module import AutoencoderModule
+    from srl.methods.autoencoder import AutoencoderModule
 
     overrides = ["method=autoencoder", "method.pixel_weighting=true", f"dataset.dir={synthetic_dir}", "state_dim=2",
                  "debug=fast", "evaluate_at_end=false"]

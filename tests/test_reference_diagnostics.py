@@ -10,7 +10,7 @@ import pytest
 import torch
 from hydra_utils import compose_train
 
-from srl.module import PriorsModule
+from srl.methods.priors import PriorsModule
 from srl.training import run
 
 FAST = ["debug=fast", "callbacks.plot=end"]

@@ -85,7 +85,7 @@ def test_encoder_observation_is_the_encoders_state_of_the_frame():
 
 
 def test_fusing_batchnorm_keeps_the_function():
-    from srl.module import EncoderModule
+    from srl.methods.encoder import EncoderModule
 
     torch.manual_seed(0)
     m = EncoderModule(backbone="cnn", state_dim=3).eval()

@@ -6,7 +6,7 @@
   ``srl.training.run`` built it, and checked against the run's ``states.npz`` when the dataset is at hand.
 - :func:`random_encoder`: a freshly initialised encoder (the floor), seeded.
 
-Both return an :class:`srl.module.EncoderModule` in eval mode with no gradients and every BatchNorm that
+Both return an :class:`srl.methods.encoder.EncoderModule` in eval mode with no gradients and every BatchNorm that
 follows a convolution folded into it (:func:`fuse_conv_bn`: the same function, ~15 % cheaper per frame);
 ``encode`` takes uint8 ``(N, H, W, 3)`` frames.
 """
@@ -106,7 +106,7 @@ def load_learned(run_dir: Path):
 def random_encoder(backbone: str = "cnn", state_dim: int = 3, image_size: int = 64, seed: int = 0,
                    normalize: str = "simple"):
     """A random frozen encoder (the floor row): the given backbone, freshly initialised under ``seed``."""
-    from srl.module import EncoderModule
+    from srl.methods.encoder import EncoderModule
 
     with torch.random.fork_rng():
         torch.manual_seed(int(seed))

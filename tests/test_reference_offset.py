@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from srl.diagnostics import reference_offset
+from srl.reference_offset import reference_offset
 
 
 def _sequences(offsets):

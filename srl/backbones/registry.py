@@ -1,0 +1,73 @@
+"""The backbone registry: name -> encoder class, the number of children ``backbone.freeze`` counts, and what
+they are (for messages). One entry per encoder file of :mod:`srl.backbones`, added with
+:func:`register_backbone`; :func:`build_encoder` and the config checks (:mod:`srl.config`) read it.
+
+No Lightning or Hydra here.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from torch import nn
+
+from srl.backbones.base import check_state_dim
+
+__all__ = ["BACKBONES", "Backbone", "build_encoder", "register_backbone"]
+
+
+@dataclass(frozen=True)
+class Backbone:
+    """One encoder family.
+
+    ``depth``: how many leading children ``backbone.freeze`` can freeze (0..depth); ``children``: what they are,
+    in words, for the error of an out-of-range freeze; ``pretrained``: whether the class takes a ``pretrained``
+    argument (weights); ``auto_cache_min_freeze``: from which freeze depth ``backbone.frozen_cache=auto`` caches
+    the frozen prefix (None: never automatically).
+    """
+
+    name: str
+    cls: type[nn.Module]
+    depth: int
+    children: str
+    pretrained: bool = False
+    auto_cache_min_freeze: int | None = None
+
+
+BACKBONES: dict[str, Backbone] = {}
+
+
+def register_backbone(name: str, *, depth: int, children: str, pretrained: bool = False,
+                      auto_cache_min_freeze: int | None = None) -> Callable[[type], type]:
+    """Class decorator: register the encoder class under ``name`` (``backbone.name``)."""
+
+    def add(cls: type) -> type:
+        if name in BACKBONES and BACKBONES[name].cls is not cls:
+            raise ValueError(f"backbone {name!r} is already registered ({BACKBONES[name].cls.__name__})")
+        cls.auto_cache_min_freeze = auto_cache_min_freeze
+        BACKBONES[name] = Backbone(name, cls, int(depth), children, bool(pretrained), auto_cache_min_freeze)
+        return cls
+
+    return add
+
+
+def _no_weights(pretrained) -> bool:
+    return pretrained in (False, None) or (isinstance(pretrained, str)
+                                           and pretrained.strip().lower() in ("", "false", "none", "null"))
+
+
+def build_encoder(name: str = "resnet18", state_dim: int = 3, freeze: int = 0,
+                  pretrained: bool | str | os.PathLike = False, **kw) -> nn.Module:
+    """The encoder registered as ``name``; extra keyword args go to its class (ResNet: ``hidden``; CNN:
+    ``channels``, ``hidden``, ``strides``, ``pool_size``)."""
+    check_state_dim(state_dim)
+    spec = BACKBONES.get(str(name))
+    if spec is None:
+        raise ValueError(f"unknown encoder backbone.name={name!r}; expected one of {', '.join(BACKBONES)}")
+    if spec.pretrained:
+        kw["pretrained"] = pretrained
+    elif not _no_weights(pretrained):
+        raise ValueError(f"backbone.pretrained={pretrained!r}: the {name!r} encoder has no pretrained weights")
+    return spec.cls(state_dim=state_dim, freeze=freeze, **kw)

@@ -1,0 +1,54 @@
+"""The denoising-autoencoder baseline (``method=autoencoder``): the same encoder to ``state_dim``, a
+5-deconvolution decoder (:mod:`srl.autoencoder`), Gaussian input noise, reconstruction MSE of the clean image."""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+
+from srl.autoencoder import ConvDecoder, DenoisingAutoencoder
+from srl.baselines import pixel_weights
+from srl.methods.encoder import EncoderModule
+from srl.methods.registry import Method, register_method
+
+__all__ = ["AutoencoderModule"]
+
+
+class AutoencoderModule(EncoderModule):
+    """Denoising autoencoder: the same encoder to state_dim, a 5-deconvolution decoder, Gaussian noise."""
+
+    cache_allowed = False  # noise is added to the encoder input: the frozen prefix's output is not constant
+
+    def __init__(self, noise_std: float = 0.1, pixel_weighting: bool = False, **kw):
+        super().__init__(**kw)
+        self.save_hyperparameters()
+        self.dae = DenoisingAutoencoder(self.encoder, ConvDecoder(self.hparams.state_dim, self.hparams.image_size),
+                                        noise_std)
+        # pixel_weighting: per-pixel weights of the error (srl.baselines.pixel_weights, set by the builder
+        # from the training frames; saved in the checkpoint); None: the plain MSE
+        size = int(self.hparams.image_size)
+        self.register_buffer("pixel_weight", torch.ones(3, size, size) if pixel_weighting else None)
+
+    def set_pixel_weight(self, weight) -> None:
+        self.pixel_weight = torch.as_tensor(weight, dtype=torch.float32, device=self.device)
+
+    def training_step(self, batch, batch_idx):
+        x = self.prepare(batch["frames"])
+        _, recon = self.dae(x)
+        if self.pixel_weight is None:
+            loss = F.mse_loss(recon.float(), x.float())
+        else:
+            loss = ((recon.float() - x.float()) * self.pixel_weight).pow(2).mean()
+        self.log("train/loss", loss, prog_bar=True, batch_size=len(x))
+        return loss
+
+
+def _build(cfg, dm, encoder: dict) -> AutoencoderModule:
+    weighting = bool(cfg.method.get("pixel_weighting", False))
+    module = AutoencoderModule(noise_std=float(cfg.method.noise_std), pixel_weighting=weighting, **encoder)
+    if weighting:  # from the training frames only
+        module.set_pixel_weight(pixel_weights(dm.data.frames, dm.train_frames))
+    return module
+
+
+register_method(Method("autoencoder", data="frames", trains=True, build=_build, module=AutoencoderModule))

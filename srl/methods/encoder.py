@@ -1,0 +1,104 @@
+"""The shared LightningModule of every trained method: the encoder, input preprocessing, optimiser, state
+prediction and the frozen-prefix cache. A method's system subclasses it and adds its ``training_step``.
+"""
+
+from __future__ import annotations
+
+import lightning as L
+import numpy as np
+import torch
+
+from srl.backbones import build_encoder, preprocess
+from srl.feature_cache import FrozenPrefixCache, decide
+
+__all__ = ["EncoderModule"]
+
+
+class EncoderModule(L.LightningModule):
+    """Shared parts: the encoder, input preprocessing, optimiser, state prediction, frozen-prefix cache.
+
+    Frozen-prefix cache (``frozen_cache``: auto | on | off, ``frozen_cache_mb``; ``srl.feature_cache``): at the
+    start of ``fit`` the frozen layers' output is computed once for every frame of the datamodule's dataset; then
+    :meth:`encode` called on a batch's ``frames`` (the batch stashed by the ``on_*_batch_start`` hooks, which
+    carries the frames' dataset indices in ``frame_ids``/``index``) runs only the trainable rest of the encoder.
+    Any other input goes through the whole encoder. Dropped at the end of ``fit``.
+    """
+
+    #: False where the encoder input is not a fixed function of the frame (the DAE's noisy input).
+    cache_allowed = True
+
+    def __init__(self, backbone: str = "cnn", state_dim: int = 3, freeze: int = 0, pretrained=False,
+                 hidden: int = 512, normalize: str = "simple", image_size: int = 64, lr: float = 1e-3,
+                 lr_decay: float = 0.0, weight_decay: float = 0.0, channels_last: bool = False,
+                 encoder_kwargs: dict | None = None, frozen_cache: str = "off", frozen_cache_mb: float = 1024.0):
+        super().__init__()
+        self.save_hyperparameters()
+        self.encoder = build_encoder(backbone, state_dim=state_dim, freeze=freeze, pretrained=pretrained,
+                                     hidden=hidden, **(encoder_kwargs or {}))
+        if channels_last:
+            self.encoder.to(memory_format=torch.channels_last)
+        self.feature_cache: FrozenPrefixCache | None = None
+        self._batch_frames, self._batch_ids = None, None
+
+    def prepare(self, frames_uint8: torch.Tensor) -> torch.Tensor:
+        return preprocess(frames_uint8.to(self.device), mode=self.hparams.normalize,
+                          channels_last=bool(self.hparams.channels_last) and frames_uint8.ndim == 4)
+
+    def encode(self, frames_uint8: torch.Tensor) -> torch.Tensor:
+        if self.feature_cache is not None and frames_uint8 is self._batch_frames:
+            h = self.feature_cache.lookup(self._batch_ids, channels_last=bool(self.hparams.channels_last))
+            return self.encoder.trainable_rest(h).float()
+        return self.encoder(self.prepare(frames_uint8)).float()
+
+    # ------------------------------------------------------------------ frozen-prefix cache
+    def on_fit_start(self):
+        self.feature_cache = None
+        dm = getattr(self.trainer, "datamodule", None)
+        data = getattr(dm, "data", None)
+        mode = str(self.hparams.frozen_cache)
+        if mode == "off" or data is None:
+            return
+        if not self.cache_allowed:
+            print(f"[srl-train] frozen-prefix cache: off ({type(self).__name__}: the encoder input is not a fixed "
+                  "function of the frame)")
+            return
+        frames, budget = data.frames, float(self.hparams.frozen_cache_mb)
+        use, why = decide(self.encoder, mode, len(frames), 0, budget)
+        if use:  # the output size of the prefix: one frame through it
+            with torch.no_grad(), self.trainer.precision_plugin.forward_context():
+                h = self.encoder.frozen_prefix(self.prepare(torch.from_numpy(np.array(frames[:1]))))
+            use, why = decide(self.encoder, mode, len(frames), h[0].numel() * h.element_size(), budget)
+        print(f"[srl-train] frozen-prefix cache: {why}")
+        if use:
+            with self.trainer.precision_plugin.forward_context():
+                self.feature_cache = FrozenPrefixCache.build(self.encoder, frames, self.prepare)
+
+    def on_fit_end(self):
+        self.feature_cache, self._batch_frames, self._batch_ids = None, None, None
+
+    def _stash(self, batch):
+        ids = batch.get("frame_ids", batch.get("index")) if isinstance(batch, dict) else None
+        self._batch_frames, self._batch_ids = (batch["frames"], ids) if ids is not None else (None, None)
+
+    def on_train_batch_start(self, batch, batch_idx):
+        self._stash(batch)
+
+    def on_validation_batch_start(self, batch, batch_idx, dataloader_idx=0):
+        self._stash(batch)
+
+    def forward(self, frames_uint8: torch.Tensor) -> torch.Tensor:
+        return self.encode(frames_uint8)
+
+    def validation_step(self, batch, batch_idx):
+        return {"states": self.encode(batch["frames"]).detach()}
+
+    def predict_step(self, batch, batch_idx, dataloader_idx=0):
+        return self.encode(batch["frames"]).detach()
+
+    def configure_optimizers(self):
+        params = [p for p in self.parameters() if p.requires_grad]
+        opt = torch.optim.Adam(params, lr=self.hparams.lr, weight_decay=self.hparams.weight_decay)
+        decay = float(self.hparams.lr_decay)
+        # Torch7 optim.adam's learningRateDecay (the paper's "decay of 3e-6"): lr / (1 + step * decay)
+        sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda step: 1.0 / (1.0 + step * decay))
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}

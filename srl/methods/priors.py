@@ -1,0 +1,106 @@
+"""The robotic priors (``method=priors``): the pairs of each step built with tensor ops (:mod:`srl.pairs`), every
+prior of the registry (:data:`srl.priors.PRIORS`) with a weight > 0 evaluated and summed with its weight."""
+
+from __future__ import annotations
+
+import torch
+from omegaconf import OmegaConf
+
+from srl import pairs as P
+from srl.methods.encoder import EncoderModule
+from srl.methods.registry import Method, register_method
+from srl.priors import PRIORS, StepStates, check_weights
+
+__all__ = ["PriorsModule"]
+
+
+class PriorsModule(EncoderModule):
+    """The robotic priors. ``weights`` maps prior name (:data:`srl.priors.PRIORS`) -> weight (0 disables it)."""
+
+    def __init__(self, weights: dict, action_match: str = "exact", action_precision: float = 0.05,
+                 action_tolerance: float = 0.95, cross_episode_only: bool = False,
+                 reference_point=None, reference_tolerance=None, **kw):
+        super().__init__(**kw)
+        self.save_hyperparameters()
+        self.weights = check_weights(weights)
+        if self.weights.get("reference_point", 0) > 0 and reference_point is None:
+            raise ValueError("priors.weights.reference_point > 0 needs a reference point (dataset.reference)")
+        ref = torch.as_tensor(reference_point if reference_point is not None else [], dtype=torch.float32)
+        tol = torch.as_tensor(reference_tolerance if reference_tolerance is not None else [], dtype=torch.float32)
+        self.register_buffer("ref_point", ref, persistent=False)
+        self.register_buffer("ref_tol", tol, persistent=False)
+        self.enabled = [name for name, w in self.weights.items() if w > 0]
+        self.needed_pairs = {p for name in self.enabled for p in PRIORS[name].pairs}
+        # the learnt parts of the enabled priors (the episode prior's discriminator), optimised with the encoder
+        # (EncoderModule.configure_optimizers takes every trainable parameter)
+        self.prior_heads = torch.nn.ModuleDict({name: PRIORS[name].head(int(self.hparams.state_dim))
+                                                for name in self.enabled if PRIORS[name].head is not None})
+
+    def batch_pairs(self, batch) -> dict[str, torch.Tensor]:
+        """Index pairs per pair set for one batch of transitions (tensor ops only)."""
+        h = self.hparams
+        same = P.same_action_mask(batch["action"], batch["action_id"], mode=h.action_match,
+                                  precision=h.action_precision, tolerance=h.action_tolerance,
+                                  cross_episode_only=h.cross_episode_only, episode=batch["episode"])
+        out = {"same_action": P.mask_to_pairs(same),
+               "causality": P.mask_to_pairs(P.causality_mask(same, batch["reward_next"]))}
+        frame_ep = P.frame_episodes(batch["idx_t"], batch["idx_t1"], batch["episode"], len(batch["frame_state"]))
+        if "reference" in self.needed_pairs:
+            # pairs among the distinct frames of the step that lie at the reference point
+            out["reference"] = P.mask_to_pairs(P.reference_mask(batch["frame_state"], self.ref_point, self.ref_tol))
+            # logged as pairs/reference_cross: only pairs across sequences can pull sequence offsets together
+            out["reference_cross"] = P.cross_episode_pairs(out["reference"], frame_ep)
+        if "episode" in self.needed_pairs:
+            # one balanced partner per distinct frame (half same sequence, half another); pairs/episode_same
+            out["episode"], out["episode_same"] = P.episode_pairs(frame_ep)  # [P, 2] pairs, [P] bool labels
+        return out
+
+    def prior_losses(self, s_all: torch.Tensor, batch, pairs: dict) -> tuple[dict[str, torch.Tensor], dict]:
+        """{prior: loss} over every registered prior (0 for the disabled ones), and the priors' extra logs."""
+        s, s1 = s_all[batch["idx_t"]], s_all[batch["idx_t1"]]
+        states = StepStates(s_all=s_all, s=s, ds=s1 - s, pairs=pairs)
+        zero, losses, logs = s_all.sum() * 0.0, {}, {}
+        for name, prior in PRIORS.items():
+            if not self.weights.get(name):
+                losses[name] = zero
+                continue
+            out = prior.loss(states, self.prior_heads[name] if name in self.prior_heads else None)
+            losses[name], extra = out if isinstance(out, tuple) else (out, {})
+            logs.update(extra)
+        return losses, logs
+
+    def training_step(self, batch, batch_idx):
+        pairs = self.batch_pairs(batch)
+        s_all = self.encode(batch["frames"])  # each distinct frame of the step encoded once
+        losses, logs = self.prior_losses(s_all, batch, pairs)
+        loss = sum(self.weights.get(k, 0.0) * v for k, v in losses.items())
+        bs = len(batch["idx_t"])
+        self.log("train/loss", loss, prog_bar=True, batch_size=bs)
+        for k in self.enabled:
+            self.log(f"train/{k}", losses[k], batch_size=bs)
+        for k, v in logs.items():
+            self.log(f"train/{k}", v, batch_size=bs)
+        for k, v in pairs.items():  # pair counts; a bool label vector (episode_same) logs its number of True
+            n = float(v.sum()) if v.dtype == torch.bool else float(len(v))
+            self.log(f"pairs/{k}", n, batch_size=bs, reduce_fx="mean")
+        return loss
+
+
+def _build(cfg, dm, encoder: dict) -> PriorsModule:
+    ref = dm.reference
+    return PriorsModule(
+        weights=OmegaConf.to_container(cfg.priors.weights), action_match=cfg.dataset.action_match,
+        action_precision=float(cfg.dataset.action_precision), action_tolerance=float(cfg.dataset.action_tolerance),
+        cross_episode_only=bool(cfg.priors.cross_episode_only),
+        reference_point=None if ref is None else ref.point.tolist(),
+        reference_tolerance=None if ref is None else ref.tolerance.tolist(), **encoder)
+
+
+def _check(cfg) -> None:
+    check_weights(OmegaConf.to_container(cfg.priors.weights))
+    if cfg.priors.reference.mode not in ("adhoc", "random"):
+        raise ValueError(f"priors.reference.mode: expected adhoc or random, got {cfg.priors.reference.mode!r}")
+
+
+register_method(Method("priors", data="transitions", trains=True, build=_build, module=PriorsModule, priors=True,
+                       check=_check))
