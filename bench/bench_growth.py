@@ -27,7 +27,8 @@ import numpy as np
 import torch
 
 from bench.loop_common import DEFAULT_DATA, build, load_avg, time_loop
-from sim.format import load_dataset, write_dataset
+from sim.dataset_reader import load_dataset
+from sim.dataset_writer import write_dataset
 from srl.backbones import CNNEncoder, ResNetEncoder, preprocess
 from srl.metrics import knn_mse
 

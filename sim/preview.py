@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from sim.format import load_dataset
+from sim.dataset_reader import load_dataset
 
 LABEL_HEIGHT = 14
 PAD = 4
@@ -51,7 +51,8 @@ def make_preview(dataset_dir: str | os.PathLike, out_png: str | os.PathLike | No
             x = PAD + c * (cell + PAD)
             y = PAD + r * (cell + LABEL_HEIGHT + PAD)
             sheet.paste(img, (x, y))
-            label = f"e{int(ds.episode[i])} t{int(ds.step[i])} r{float(ds.reward[i]):g}"
+            a = ds.arrays
+            label = f"e{int(a['episode'][i])} t{int(a['step'][i])} r{float(a['reward'][i]):g}"
             draw.text((x + 1, y + cell + 1), label, fill=(0, 0, 0), font=font)
     out.parent.mkdir(parents=True, exist_ok=True)
     sheet.save(out)

@@ -22,7 +22,9 @@ from typing import Any
 import numpy as np
 
 from sim import scenes
-from sim.format import EXTRA_PREFIX, DatasetError, DatasetWriter, load_dataset
+from sim.dataset_reader import load_dataset
+from sim.dataset_writer import DatasetWriter
+from sim.format import EXTRA_PREFIX, DatasetError
 from sim.leftovers import remove_stale
 
 #: generator-config keys that define a dataset (compared when the target folder exists)

@@ -22,7 +22,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, Dataset
 
-from sim.format import load_dataset
+from sim.dataset_reader import load_dataset
 from srl.pairs import action_keys, at_reference
 from srl.sampler import GroupedBatchSampler
 
@@ -179,10 +179,6 @@ class SRLDataModule(L.LightningDataModule):
         if self.reference_name is not None:
             self.reference = resolve_reference(self.meta, self.reference_name, self.reference_mode, st,
                                                self.seed, self.reference_tolerance)
-
-    @property
-    def frame_state(self) -> np.ndarray:
-        return self.arrays["state"]
 
     def reference_frame_mask(self) -> np.ndarray | None:
         """Which frames lie at the reference point (per-axis tolerance), or None without reference."""

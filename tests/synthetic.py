@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.format import write_dataset
+from sim.dataset_writer import write_dataset
 
 ACTIONS = np.array([[1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1]], np.float32) * 0.08
 BUTTON = np.array([0.3, 0.3], np.float32)

@@ -188,7 +188,7 @@ def test_killed_generator_leaves_scratch_that_the_next_run_removes(tmp_path):
     import signal
     import time
 
-    from sim.format import load_dataset
+    from sim.dataset_reader import load_dataset
 
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     args = [sys.executable, "-m", "sim.generate", "dataset=tiny_button", f"data_root={tmp_path}",

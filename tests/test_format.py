@@ -9,7 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.format import DatasetError, DatasetWriter, data_checksum, load_dataset, write_dataset
+from sim.dataset_reader import load_dataset
+from sim.dataset_writer import DatasetWriter, write_dataset
+from sim.format import DatasetError, data_checksum
 
 TABLE = np.array([[0.1, 0.0], [0.0, 0.1], [-0.1, 0.0]], np.float32)
 
@@ -65,10 +67,10 @@ def test_round_trip(tmp_path):
         for k, v in arrays.items():
             np.testing.assert_array_equal(ds.arrays[k], v)
             assert ds.arrays[k].dtype == v.dtype
-    assert ds.num_frames == 15 and ds.num_episodes == 3 and ds.image_size == 16
+    assert ds.num_frames == 15 and ds.num_episodes == 3 and ds.meta["image_size"] == 16
     assert ds.meta["steps_per_episode"] == 5 and ds.meta["schema_version"] == 1
-    assert set(ds.extras) == {"target"}
-    assert ds.episode_slice(1) == slice(5, 10)
+    assert {k for k in ds.arrays if k.startswith("extra_")} == {"extra_target"}
+    assert ds.episode_starts.tolist() == [0, 5, 10, 15]
     assert ds.meta["checksums"]["data"] == ds.data_checksum() == data_checksum(frames, arrays)
     assert ds.meta["arrays"]["state"] == {"shape": [15, 2], "dtype": "float32"}
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary folder left

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from sim.format import DatasetError, load_dataset
+from sim.dataset_reader import load_dataset
+from sim.format import DatasetError
 from sim.record import episode_seeds, generate_dataset
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -91,7 +91,7 @@ def test_policy_persistence(env):
 
 
 def test_default_dataset_has_all_rewards(tmp_path):
-    from sim.format import load_dataset
+    from sim.dataset_reader import load_dataset
     from sim.record import generate_dataset
 
     out = generate_dataset("mobile_robot", tmp_path / "mobile_robot-64px", episodes=11, steps=99, image_size=64,
@@ -101,4 +101,4 @@ def test_default_dataset_has_all_rewards(tmp_path):
     counts = dict(zip(values.tolist(), counts.tolist(), strict=True))
     assert counts.get(10.0, 0) > 10 and counts.get(-1.0, 0) > 10 and counts.get(0.0, 0) > 300, counts
     assert len(np.unique(ds.episode[ds.reward == 10.0])) >= 3  # several sequences reach the corner
-    assert np.abs(ds.state).max() <= LIMIT + 1e-6
+    assert np.abs(ds.arrays["state"]).max() <= LIMIT + 1e-6

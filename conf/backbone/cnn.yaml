@@ -1,4 +1,4 @@
-# Small 5-block CNN for CPU work (~1000 img/s at 64 px on 2 cores). freeze counts its conv blocks (0..5).
+# Small 5-block CNN for CPU work (its speed: docs/benchmarks.md). freeze counts its conv blocks (0..5).
 name: cnn
 freeze: 0
 pretrained: false
@@ -6,8 +6,8 @@ hidden: 512
 normalize: simple
 pool_size: 2           # the last feature maps are average-pooled to pool_size x pool_size, then flattened
 # Speed settings (docs/benchmarks.md, bench/bench_loop.py); the top-level precision / channels_last keys default to
-# these. auto = bf16-mixed where bf16 is native (CUDA, or a CPU with AMX / AVX512-BF16: 2x fp32 for this CNN with
-# channels_last, same KNN-MSE), else 32-true (srl.build.resolve_precision).
+# these. auto = bf16-mixed where bf16 is native (CUDA, or a CPU with AMX / AVX512-BF16; docs/benchmarks.md), else
+# 32-true (srl.build.resolve_precision).
 precision: auto
 channels_last: true
 frozen_cache: auto     # frozen-prefix cache (srl/feature_cache.py): auto (never for the CNN: its prefix is cheap) | on | off

@@ -6,7 +6,7 @@ pretrained: false      # true: ImageNet weights from torchvision (needs the file
 hidden: 512
 normalize: imagenet    # input normalisation: imagenet (per-channel mean/std) | simple (x/255 - 0.5)
 # Speed settings (docs/benchmarks.md, bench/bench_loop.py): auto = bf16-mixed where bf16 is native (CUDA, or a CPU
-# with AMX / AVX512-BF16: 1.7x fp32 at 64 px with channels_last), else 32-true; the paper profile sets bf16-mixed.
+# with AMX / AVX512-BF16), else 32-true; the paper profile sets bf16-mixed.
 precision: auto
 channels_last: true
 # frozen-prefix cache (srl/feature_cache.py): with freeze >= 6 (through layer2) "auto" computes the frozen layers'

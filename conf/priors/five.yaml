@@ -5,11 +5,9 @@ weights:
   proportionality: 1.0
   repeatability: 1.0
   causality: 3.0     # the paper gives no weights.  Causality is the only prior that asks for the hand's depth
-                     # along the camera ray (a projection to the image plane satisfies the other three), and at
-                     # weight 1 the CNN found that axis in some seeds of dataset 2 only; at 3 in every seed we ran.
-                     # See docs/results/README.md.  priors.weights.causality=1 gives equal weights.
-  reference_point: 1.0   # 3 helps complex_3d (five priors 9.93 vs 12.6) but broke 1 of 3 seeds of mobile_robot
-                          # (17.96); see docs/results/README.md.  priors.weights.reference_point=3 to try it.
+                     # along the camera ray (a projection to the image plane satisfies the other three); why 3 and
+                     # what 1 gives: docs/results/README.md.  priors.weights.causality=1 gives equal weights.
+  reference_point: 1.0   # other weights measured: docs/results/README.md (priors.weights.reference_point=3 to try it)
   episode: 0.0          # srl-zoo's episode prior (not in the paper): a same/different-sequence discriminator on
                         # state pairs, its gradient reversed into the encoder.  Columns priors{4,5}_episode.
 reference:

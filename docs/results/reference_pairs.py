@@ -2,7 +2,7 @@
 reference point, the reference pairs, the cross-sequence ones and the sequences among the reference frames;
 and the rewards of the training frames at the reference.
 
-    /work/wt/py docs/results/reference_pairs.py /work/data/complex_3d-64px button default|<tolerance> <seed>
+    python docs/results/reference_pairs.py data/complex_3d-64px button default|<tolerance> <seed>
 """
 
 from __future__ import annotations

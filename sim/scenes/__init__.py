@@ -1,6 +1,6 @@
 """Scene registry.
 
-Every scene is a Gymnasium environment (see :mod:`sim.scenes.base` for the contract the recorder relies
+Every scene is a Gymnasium environment (see :mod:`sim.scenes.contract` for the contract the recorder relies
 on).  ``make_env(name, **kwargs)`` builds one; ``make_policy(name, env, rng)`` builds its exploration
 policy.  Scene modules are imported lazily so that importing :mod:`sim` stays cheap.
 """

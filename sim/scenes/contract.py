@@ -28,15 +28,6 @@ process is safe):
 - ``render_frame() -> np.ndarray``: one ``getCameraImage`` call with the scene camera, nothing else (used by
   the benchmark as the bare-rendering baseline, and by ``reset``/``step`` to make ``obs``).
 
-``Policy.act(obs, info) -> action`` (an int for discrete scenes, a float32 array for continuous ones).
+The policy has one method, ``act(obs, info) -> action`` (an int for discrete scenes, a float32 array for
+continuous ones).
 """
-
-from __future__ import annotations
-
-from typing import Any, Protocol
-
-import numpy as np
-
-
-class Policy(Protocol):
-    def act(self, obs: np.ndarray, info: dict[str, Any]) -> Any: ...
