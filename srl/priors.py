@@ -228,7 +228,7 @@ def check_weights(weights: Mapping[str, object]) -> dict[str, float]:
         try:
             w = float(value)
         except (TypeError, ValueError):
-            w = float("nan")
+            raise ValueError(f"priors.weights.{key}: expected a number, got {value!r}") from None
         if not w >= 0:  # also NaN
             raise ValueError(f"priors.weights.{key}: weights must be >= 0, got {value}")
         out[key] = w

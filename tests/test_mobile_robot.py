@@ -97,8 +97,9 @@ def test_default_dataset_has_all_rewards(tmp_path):
     out = generate_dataset("mobile_robot", tmp_path / "mobile_robot-64px", episodes=11, steps=99, image_size=64,
                            seed=0, workers=1, quiet=True)
     ds = load_dataset(out)
-    values, counts = np.unique(ds.reward, return_counts=True)
+    reward, episode = ds.arrays["reward"], ds.arrays["episode"]
+    values, counts = np.unique(reward, return_counts=True)
     counts = dict(zip(values.tolist(), counts.tolist(), strict=True))
     assert counts.get(10.0, 0) > 10 and counts.get(-1.0, 0) > 10 and counts.get(0.0, 0) > 300, counts
-    assert len(np.unique(ds.episode[ds.reward == 10.0])) >= 3  # several sequences reach the corner
+    assert len(np.unique(episode[reward == 10.0])) >= 3  # several sequences reach the corner
     assert np.abs(ds.arrays["state"]).max() <= LIMIT + 1e-6

@@ -136,7 +136,7 @@ def test_check_weights_names_the_key():
         **{k: 0.0 for k in priors.PRIORS}, "temporal": 1.0, "causality": 3.0}
     for weights, match in (({"nope": 1.0}, r"priors\.weights\.nope: unknown prior"),
                            ({"temporal": -1.0}, r"priors\.weights\.temporal: weights must be >= 0"),
-                           ({"temporal": "x"}, r"priors\.weights\.temporal: weights must be >= 0"),
+                           ({"temporal": "x"}, r"priors\.weights\.temporal: expected a number, got 'x'"),
                            ({"temporal": float("nan")}, r"priors\.weights\.temporal"),
                            ({"temporal": 0.0}, r"priors\.weights: all weights are 0")):
         with pytest.raises(ValueError, match=match):
