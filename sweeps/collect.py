@@ -28,8 +28,8 @@ from pathlib import Path
 
 from sweeps import figures
 from sweeps.folders import CollectError, expected_jobs, find_jobs, merge_manifests
+from sweeps.paper import PAPER_CSV, load_paper
 
-PAPER_CSV = Path(__file__).resolve().parent / "paper_tables.csv"
 # (row label, metrics.json key, paper_tables.csv column or "ratio" for paper knn_mse / paper GT knn_mse)
 ROWS = [
     ("KNN-MSE", "knn_mse", "knn_mse"),
@@ -57,18 +57,6 @@ value. Lower is better for the KNN-MSE and NIEQA rows; GT correlation and R² ar
 sequence-clustering ratio above 1 means frames are grouped by sequence more than the true state groups them
 (the paper's "one cluster per sequence" failure). Non-finite values (e.g. a NaN ratio) are left out of a cell
 and counted as "k non-finite"."""
-
-
-def load_paper(path: Path = PAPER_CSV) -> dict:
-    """{(table, method): {column: float}} from paper_tables.csv."""
-    out = {}
-    if not path.exists():
-        return out
-    with open(path, newline="") as f:
-        for row in csv.DictReader(f):
-            out[(int(row["table"]), row["method"])] = {k: float(row[k]) for k in ("knn_mse", "nieqa_local",
-                                                                                  "nieqa_global")}
-    return out
 
 
 def mean_std(values: list[float]) -> tuple[float, float | None, int]:

@@ -30,6 +30,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
+from sweeps.paper import load_paper  # noqa: E402
+
 SWEEPS = Path(__file__).resolve().parent
 NO_CURVE = {"ground_truth", "untrained"}  # columns without training (and the floor itself)
 SPLITS = (("val", "ours, validation"), ("train", "ours, training"))
@@ -92,7 +94,7 @@ def ratios(rows: list[dict]) -> dict[tuple[str, str], list[float]]:
 
 
 def paper_ratios(paper: dict, table, columns: list[dict]) -> dict[str, float]:
-    """{column: paper knn_mse / paper ground-truth knn_mse} (``paper`` as from ``sweeps.collect.load_paper``)."""
+    """{column: paper knn_mse / paper ground-truth knn_mse} (``paper`` as from ``sweeps.paper.load_paper``)."""
     if table is None or (int(table), "ground_truth") not in paper:
         return {}
     gt = paper[(int(table), "ground_truth")]["knn_mse"]
@@ -243,7 +245,6 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.out and len(args.results_csv) > 1:
         p.error("--out needs a single results_csv")
-    from sweeps.collect import load_paper
 
     for name in args.results_csv:
         path = Path(name)

@@ -120,3 +120,89 @@ def merge_manifests(manifests: list[dict]) -> dict:
                 expected.append({"column": column, "seed": seed})
     merged.update(columns=columns, seeds=sorted(seeds), expected=expected)
     return merged
+
+
+# ------------------------------------------------------------------ job processes and states (files and /proc only)
+PID_FILE = "job.pid"  # written by a job when it starts (sweeps.job, sweeps.rl_run), removed when it ends
+LAST_CKPT = Path("checkpoints") / "last.ckpt"
+
+
+def _start_ticks(pid: int) -> int | None:
+    """The process's start time (clock ticks since boot, /proc/<pid>/stat field 22): tells a pid reused by
+    another process apart. None where /proc is missing or the process is gone or a zombie."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    fields = stat[stat.rindex(")") + 2:].split()  # after "pid (comm) ": state, ppid, ...
+    if fields[0] in ("Z", "X"):
+        return None
+    return int(fields[19])
+
+
+def write_pid_file(job_dir: Path, pid: int | None = None) -> Path:
+    """``<job dir>/job.pid``: {"pid", "start_ticks", "host", "started" (epoch seconds)} of the job's process."""
+    import os
+    import socket
+    import time
+
+    pid = os.getpid() if pid is None else pid
+    path = Path(job_dir) / PID_FILE
+    path.write_text(json.dumps({"pid": pid, "start_ticks": _start_ticks(pid), "host": socket.gethostname(),
+                                "started": time.time()}))
+    return path
+
+
+def read_pid_file(job_dir: Path) -> dict | None:
+    try:
+        return json.loads((Path(job_dir) / PID_FILE).read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def pid_alive(info: dict | None) -> bool:
+    """Whether the process of a pid file still runs (on this host; a job on another host counts as running)."""
+    import socket
+
+    if not info or not isinstance(info.get("pid"), int):
+        return False
+    if info.get("host") not in (None, socket.gethostname()):
+        return True  # another machine's job (Slurm): cannot be checked from here
+    ticks = _start_ticks(info["pid"])
+    return ticks is not None and (info.get("start_ticks") is None or ticks == info["start_ticks"])
+
+
+def job_state(job_dir: Path, result: str = "metrics.json") -> dict:
+    """One job folder's state, from files and /proc only: {"state": done | running | interrupted | failed,
+    "reason", "wall_time_s" (done jobs), "elapsed_s" (running jobs), "checkpoint" (has checkpoints/last.ckpt),
+    "pid"}. ``result`` is the job's record: ``metrics.json`` (srl-train) or ``rl.json`` (srl-rl).
+
+    running: its pid file names a live process. done / failed / interrupted: its record says ok / failed /
+    interrupted (a job stopped by SIGTERM or SIGINT records that). A folder with neither a live process nor a
+    record was killed without a chance to write one (kill -9, a crash): interrupted too."""
+    import time
+
+    job_dir = Path(job_dir)
+    out = {"state": None, "reason": None, "wall_time_s": None, "elapsed_s": None,
+           "checkpoint": (job_dir / LAST_CKPT).is_file(), "pid": None}
+    info = read_pid_file(job_dir)
+    if pid_alive(info):
+        out.update(state="running", pid=info["pid"],
+                   elapsed_s=max(0.0, time.time() - float(info.get("started") or time.time())))
+        return out
+    try:
+        record = json.loads((job_dir / result).read_text())
+    except OSError:
+        record = None
+    except ValueError as e:
+        out.update(state="failed", reason=f"unreadable {result}: {e}")
+        return out
+    status = (record or {}).get("status")
+    if status == "ok":
+        out.update(state="done", wall_time_s=record.get("wall_time_s"))
+    elif status == "interrupted" or record is None:
+        out.update(state="interrupted", reason=(record or {}).get("signal") and f"by {record['signal']}" or
+                   "killed (no record, no live process: kill -9 or a crash)")
+    else:
+        out.update(state="failed", reason=record.get("error") or f"{result} status {status!r}")
+    return out

@@ -9,6 +9,12 @@
 2. Progress lines ``[sweep] job i/N ...`` (N from ``SRL_SWEEP_TOTAL``, set by ``sweeps.run``) and, with
    ``SRL_SWEEP_GPUS=n`` (``sweeps.run gpus=n``), one GPU per concurrent job: the job holds an exclusive lock on
    ``<sweep dir>/.gpu<i>.lock`` and trains on ``trainer.devices=[i]``.
+3. Resume and stop. While it runs, the job's folder holds ``job.pid`` (its process: ``sweeps.run status`` and
+   ``sweeps.run``'s stop read it). SIGTERM or SIGINT ends the job at once: it records ``"status":
+   "interrupted"`` in ``metrics.json`` (its ``checkpoints/last.ckpt``, saved atomically by Lightning after each
+   epoch, is kept) and its process exits (a joblib worker must not go on to the next job). A rerun of the sweep
+   (``SRL_SWEEP_PLAN``, written by ``sweeps.run``) tells each job to skip (done with the same config: returns
+   at once), resume (``ckpt_path=<its last.ckpt>``: srl-train's resume) or start afresh.
 
 ``python -m sweeps.job -m ...`` takes exactly the overrides of ``srl-train -m ...``.
 """
@@ -18,6 +24,9 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import shutil
+import signal
+import sys
 import time
 import traceback
 from pathlib import Path
@@ -27,7 +36,39 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, open_dict
 
 from srl.build import CONF_DIR
+from srl.errors import CheckpointError, check_checkpoint
 from srl.training import run
+from sweeps.folders import LAST_CKPT, write_pid_file
+
+
+class JobInterrupted(BaseException):
+    """SIGTERM or SIGINT reached the job (a BaseException, like KeyboardInterrupt, so that no ``except
+    Exception`` swallows it; not a KeyboardInterrupt, which Lightning turns into ``sys.exit(1)``)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _interrupt(signum, _frame):
+    raise JobInterrupted(signum)
+
+
+def _plan(cfg) -> dict:
+    """This job's entry of the rerun plan (``SRL_SWEEP_PLAN``): {"action": skip|resume|fresh, "dir"}."""
+    path = os.environ.get("SRL_SWEEP_PLAN")
+    if not path:
+        return {"action": "fresh", "dir": None}
+    try:
+        jobs = json.loads(Path(path).read_text())["jobs"]
+    except (OSError, ValueError, KeyError):
+        return {"action": "fresh", "dir": None}
+    return jobs.get(f"{cfg.get('column')}|{cfg.seed}") or {"action": "fresh", "dir": None}
+
+
+def _only_hydra(d: Path) -> bool:
+    """A folder Hydra has just made for this launch (its ``.hydra`` and an empty log, nothing of a job's)."""
+    return all(p.name == ".hydra" or (p.suffix == ".log" and p.stat().st_size == 0) for p in d.iterdir())
 
 
 def _claim_gpu(lock_dir: Path, n: int):
@@ -70,9 +111,38 @@ def main(cfg: DictConfig) -> float:
     total = os.environ.get("SRL_SWEEP_TOTAL", "?")
     label = f"{cfg.get('column') or cfg.method.name} seed {cfg.seed}"
     run_dir = Path(cfg.run_dir)
-    lock = None
-    print(f"[sweep] job {num + 1}/{total} started: {label} -> {run_dir}", flush=True)
+    plan = _plan(cfg)
+    home = Path(plan["dir"]) if plan.get("dir") else run_dir  # a rerun keeps a (column, seed) in its first folder
+    if plan["action"] == "skip":
+        metrics = json.loads((home / "metrics.json").read_text())
+        print(f"[sweep] job {num + 1}/{total} already done: {label} ({home}, kept)", flush=True)
+        if home != run_dir and _only_hydra(run_dir):
+            shutil.rmtree(run_dir, ignore_errors=True)
+        return float(metrics["val"]["knn_mse"])
+    if home != run_dir:  # another folder of this (column, seed), from a run with other columns or seeds
+        shutil.copytree(run_dir / ".hydra", home / ".hydra", dirs_exist_ok=True)
+        with open_dict(cfg):
+            cfg.run_dir = str(home)
+    if plan["action"] == "resume":
+        ckpt = home / LAST_CKPT
+        try:
+            check_checkpoint(ckpt)
+            with open_dict(cfg):
+                cfg.ckpt_path = str(ckpt)
+            print(f"[sweep] job {num + 1}/{total} resuming: {label} from {ckpt}", flush=True)
+        except CheckpointError as e:
+            print(f"[sweep] job {num + 1}/{total}: {e}; starting afresh", flush=True)
+    lock = pid_file = None
+    previous = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)}
     try:
+        for s in previous:
+            signal.signal(s, _interrupt)
+    except ValueError:  # not the main thread: the launcher's own handling applies
+        previous = {}
+    try:
+        home.mkdir(parents=True, exist_ok=True)
+        pid_file = write_pid_file(home)
+        print(f"[sweep] job {num + 1}/{total} started: {label} -> {home}", flush=True)
         gpus = int(os.environ.get("SRL_SWEEP_GPUS") or 0)
         if gpus > 0:
             gpu, lock = _claim_gpu(Path(hc.sweep.dir), gpus)
@@ -83,14 +153,29 @@ def main(cfg: DictConfig) -> float:
         print(f"[sweep] job {num + 1}/{total} ok: {label} (val KNN-MSE ratio "
               f"{metrics['val']['knn_mse_ratio']:.3g}, {time.time() - t0:.0f} s)", flush=True)
         return float(metrics["val"]["knn_mse"])
+    except JobInterrupted as exc:
+        (home / "metrics.json").write_text(json.dumps({
+            "status": "interrupted", "signal": str(exc), "wall_time_s": round(time.time() - t0, 2),
+            "error": f"interrupted by {exc} (run the sweep's command again to resume it)"}, indent=2))
+        print(f"[sweep] job {num + 1}/{total} interrupted by {exc}: {label}", flush=True)
+        if pid_file is not None:
+            pid_file.unlink(missing_ok=True)
+        sys.stdout.flush()
+        os._exit(128 + exc.signum)  # the process ends: a joblib worker must not start the next job
     except Exception as exc:  # noqa: BLE001 (recorded for the collector; KeyboardInterrupt still stops the sweep)
-        error = _record_failure(run_dir, exc, t0)
-        print(f"[sweep] job {num + 1}/{total} FAILED: {label}: {error} (traceback in {run_dir / 'error.txt'})",
+        error = _record_failure(home, exc, t0)
+        print(f"[sweep] job {num + 1}/{total} FAILED: {label}: {error} (traceback in {home / 'error.txt'})",
               flush=True)
         return float("nan")
     finally:
         if lock is not None:
             lock.close()
+        if pid_file is not None:
+            pid_file.unlink(missing_ok=True)
+        for s, h in previous.items():
+            signal.signal(s, h)
+        if home != run_dir and _only_hydra(run_dir):
+            shutil.rmtree(run_dir, ignore_errors=True)
 
 
 if __name__ == "__main__":

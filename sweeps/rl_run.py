@@ -17,6 +17,7 @@ Options (``key=value``; anything else is an srl-rl Hydra override given to every
                     processes, and two jobs fill the cores while the other one's PPO update runs)
   data_root=DIR     where stage 1's datasets live
   sweep_dir=DIR     the sweep folder (default multirun/<name>-<timestamp>)
+  rerun=none|changed|all   see "Resume" below
   dry_run=true      write sweep.json and print the jobs, launch nothing
 
 Stage 1 (only when a column has ``obs: learned``): without ``reuse``, the representations' sweep
@@ -26,6 +27,15 @@ the same ``sweep_dir`` resumes). Stage 2: one ``srl-rl`` job per column x seed i
 run seed by seed (every column of the first seed, then the next seed: a sweep stopped early leaves whole
 rows of seeds; its output in ``job.log``; a job whose folder already has an ok ``rl.json`` with the same
 overrides is kept).
+Resume: running the same command again into the same ``sweep_dir`` keeps every job whose folder has an ok
+``rl.json`` with the same overrides, and reruns failed and interrupted ones. An interrupted PPO job *restarts*
+from step 0: stable-baselines3 can save the model and its step count, but not the rollout buffer, the
+environments' states and the random generators' states, so a resumed run would not give the numbers of an
+uninterrupted one (and a job is minutes long). A done job whose overrides changed stops the sweep (one line,
+exit 2) unless ``rerun=changed`` (rerun those) or ``rerun=all``. SIGTERM or SIGINT ends every running srl-rl job
+(and stage 1's sweep, which stops its own jobs) within seconds; their folders record ``"status":
+"interrupted"``; the exit status is 128 + the signal's number. ``python -m sweeps.run status sweep_dir=DIR``
+shows each job's state.
 Then ``sweeps.collect_rl`` writes ``rl-results.csv`` / ``rl-results.md`` and ``sweeps.rl_figures``
 ``rl-learning_curves.png``. Progress lines start with ``[rl-sweep]``. Exit status 1 when any expected job is
 missing or failed (stage 1 included), 2 for the user's mistakes (one line).
@@ -36,8 +46,10 @@ from __future__ import annotations
 import json
 import os
 import shlex
+import signal
 import subprocess
 import sys
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from datetime import datetime
@@ -45,9 +57,44 @@ from pathlib import Path
 
 import yaml
 
-from sweeps.run import CONF, ROOT, SweepError, select
+from sweeps.common import CONF, ROOT, SweepError, rerun_option, select
+from sweeps.folders import PID_FILE, find_jobs, write_pid_file
+from sweeps.status import eta_line
 
-OPTIONS = ("seeds", "columns", "total_steps", "reuse", "profile", "jobs", "data_root", "sweep_dir", "dry_run")
+OPTIONS = ("seeds", "columns", "total_steps", "reuse", "profile", "jobs", "data_root", "sweep_dir", "rerun",
+           "dry_run")
+STOP_GRACE_S = 10.0
+_children: dict[int, subprocess.Popen] = {}  # the running srl-rl jobs and stage 1 (each its own process group)
+_stopping = threading.Event()
+
+
+class Stopped(Exception):
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _raise_stopped(signum, _frame):
+    raise Stopped(signum)
+
+
+def _stop_children(grace: float = STOP_GRACE_S) -> None:
+    """SIGTERM to every child's process group (an srl-rl job and its env processes; stage 1's sweeps.run, which
+    stops its own jobs), SIGKILL to what is left after ``grace`` seconds."""
+    _stopping.set()
+    procs = list(_children.values())
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        for p in procs:
+            if p.poll() is None:
+                try:
+                    os.killpg(p.pid, sig)
+                except ProcessLookupError:
+                    pass
+        t0 = time.time()
+        while time.time() - t0 < grace and any(p.poll() is None for p in procs):
+            time.sleep(0.1)
+        if all(p.poll() is not None for p in procs):
+            return
 
 
 def say(msg: str) -> None:
@@ -89,8 +136,6 @@ def parse(argv: list[str]) -> tuple[dict, list[str]]:
 
 def find_runs(folder: Path, needed: list[tuple[str, int]]) -> tuple[dict, list[tuple[str, int]]]:
     """({(train column, seed): run folder} of the ok srl-train runs under ``folder``, the needed ones missing)."""
-    from sweeps.folders import find_jobs
-
     ok = {(j["column"], j["seed"]): Path(j["dir"]) for j in find_jobs(folder) if j["status"] == "ok"}
     return ok, [k for k in needed if k not in ok]
 
@@ -112,14 +157,41 @@ def job_overrides(d: dict, col: dict, seed: int, total: int, run: Path | None, e
             *col["overrides"], *extra]
 
 
-def _done(job: dict) -> bool:
-    """The job's folder already holds an ok rl.json of exactly these overrides (a resumed sweep)."""
+def _previous(job: dict) -> tuple[str | None, list | None]:
+    """(status of the job folder's rl.json or None, the overrides it ran with or None)."""
     rl, ov = Path(job["dir"]) / "rl.json", Path(job["dir"]) / ".hydra" / "overrides.yaml"
     try:
-        return (json.loads(rl.read_text()).get("status") == "ok" and
-                yaml.safe_load(ov.read_text()) == job["overrides"])
+        status = json.loads(rl.read_text()).get("status")
     except (OSError, ValueError):
-        return False
+        status = None
+    try:
+        overrides = yaml.safe_load(ov.read_text())
+    except (OSError, yaml.YAMLError):
+        overrides = None
+    return status, overrides
+
+
+def _done(job: dict) -> bool:
+    """The job's folder already holds an ok rl.json of exactly these overrides (a resumed sweep)."""
+    status, overrides = _previous(job)
+    return status == "ok" and overrides == job["overrides"] and not job.get("rerun")
+
+
+def check_rerun(todo: list[dict], rerun: str) -> None:
+    """A done job whose overrides changed is not reused silently: refused unless ``rerun=changed|all`` (then its
+    job reruns); ``rerun=all`` reruns every job."""
+    changed = []
+    for j in todo:
+        status, overrides = _previous(j)
+        if rerun == "all" and status is not None:
+            j["rerun"] = True
+        elif status == "ok" and overrides is not None and overrides != j["overrides"]:
+            diff = sorted(set(map(str, j["overrides"])) ^ set(map(str, overrides)))
+            changed.append(f"{Path(j['dir']).name} ({', '.join(diff[:4])})")
+            j["rerun"] = True
+    if changed and rerun == "none":
+        raise SweepError(f"{len(changed)} done job(s) ran with other overrides: {'; '.join(changed)}; pass "
+                         "rerun=changed to rerun them (their results are replaced), or use another sweep_dir")
 
 
 def run_job(job: dict, i: int, n: int) -> str:
@@ -129,14 +201,31 @@ def run_job(job: dict, i: int, n: int) -> str:
     if _done(job):
         say(f"job {i}/{n} already done: {label} ({out})")
         return "ok"
+    if _stopping.is_set():
+        return "stopped"
     out.mkdir(parents=True, exist_ok=True)
     (out / "rl.json").unlink(missing_ok=True)
-    say(f"job {i}/{n} started: {label} -> {out}")
+    was = "restarted from step 0" if (out / "job.log").exists() else "started"
+    say(f"job {i}/{n} {was}: {label} -> {out}")
     t0 = time.time()
     cmd = [sys.executable, "-m", "srl.rl.cli", *job["overrides"], f"hydra.run.dir={out}"]
     with open(out / "job.log", "w") as log:
-        rc = subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
-                            env=dict(os.environ, PYTHONUNBUFFERED="1")).returncode
+        proc = subprocess.Popen(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
+                                env=dict(os.environ, PYTHONUNBUFFERED="1"))
+        _children[proc.pid] = proc
+        write_pid_file(out, proc.pid)
+        try:
+            rc = proc.wait()
+        finally:
+            _children.pop(proc.pid, None)
+            (out / PID_FILE).unlink(missing_ok=True)
+    if _stopping.is_set() and rc != 0:
+        (out / "rl.json").write_text(json.dumps({
+            "status": "interrupted", "signal": "SIGTERM", "column": job["column"], "seed": job["seed"],
+            "error": "interrupted (restarts from step 0 when the sweep's command is run again)",
+            "wall_time_s": round(time.time() - t0, 2)}, indent=2))
+        say(f"job {i}/{n} interrupted: {label}")
+        return "stopped"
     lines = (out / "job.log").read_text(errors="replace").strip().splitlines()
     try:
         rl = json.loads((out / "rl.json").read_text())
@@ -146,7 +235,8 @@ def run_job(job: dict, i: int, n: int) -> str:
         (out / "rl.json").write_text(json.dumps(rl, indent=2))
     if rl.get("status") == "ok" and rc == 0:
         say(f"job {i}/{n} ok: {label}: success rate {rl['success_rate']:.2f}, mean return {rl['mean_return']:.1f} "
-            f"({rl['budget']['steps_done']} steps, {rl['steps_per_s']:.0f} steps/s, {time.time() - t0:.0f} s)")
+            f"({rl['budget']['steps_done']} steps, {rl['steps_per_s']:.0f} steps/s, {time.time() - t0:.0f} s); "
+            f"{eta_line(out.parent)}")
         return "ok"
     say(f"job {i}/{n} FAILED: {label}: {rl.get('error')} (see {out / 'job.log'})")
     return "failed"
@@ -156,6 +246,7 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
     d = load(path)
     opts, extra = parse(argv)
     seeds, columns = select(d, opts)
+    rerun = rerun_option(opts)
     try:
         total, jobs = int(opts.get("total_steps", d["total_steps"])), int(opts.get("jobs", d.get("jobs", 1)))
     except ValueError as e:
@@ -212,11 +303,39 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
         return 0
 
     t0 = time.time()
+    for j in by_seed:  # the rerun check first: a refused rerun does no work
+        col = next(c for c in columns if c["column"] == j["column"])
+        j["overrides"] = job_overrides(d, col, j["seed"], total, None, extra)
+    check_rerun([j for j in by_seed if not j["train"]], rerun)
+    handlers = {s: signal.signal(s, _raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
+    _stopping.clear()
+    try:
+        return _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage1, manifest, write,
+                           expected, by_seed, rerun, sweep_dir, t0)
+    except Stopped as e:
+        say(f"{e}: stopping every job (their folders record it; run the same command again to rerun them)")
+        _stop_children()
+        manifest.update(finished=datetime.now().isoformat(timespec="seconds"), stopped=str(e),
+                        wall_time_s=round(time.time() - t0, 1))
+        write()
+        say(f"stopped by {e}; {eta_line(sweep_dir)}")
+        return 128 + e.signum
+    finally:
+        for s, h in handlers.items():
+            signal.signal(s, h)
+
+
+def _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage1, manifest, write, expected, by_seed,
+                rerun, sweep_dir, t0) -> int:
     if needed and not opts.get("reuse"):
         runs, missing = find_runs(reps, needed) if reps.is_dir() else ({}, needed)
         if missing:
             say("stage 1: training the representations")
-            rc = subprocess.run(stage1, cwd=ROOT, env=dict(os.environ, PYTHONUNBUFFERED="1")).returncode
+            proc = subprocess.Popen(stage1, cwd=ROOT, env=dict(os.environ, PYTHONUNBUFFERED="1"),
+                                    start_new_session=True)
+            _children[proc.pid] = proc
+            rc = proc.wait()
+            _children.pop(proc.pid, None)
             runs, missing = find_runs(reps, needed)
             manifest["representations"]["returncode"] = rc
         else:
@@ -236,10 +355,17 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
                 "error": f"stage 1 gave no ok srl-train run of {j['train']} seed {j['seed']} (see {reps})"}))
         else:
             todo.append(j)
+    check_rerun([j for j in todo if j["train"]], rerun)  # the learned columns' overrides name their encoder
     write()
     say(f"stage 2: {len(todo)} srl-rl jobs")
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        list(pool.map(lambda ij: run_job(ij[1], ij[0] + 1, len(todo)), enumerate(todo)))
+    pool = ThreadPoolExecutor(max_workers=int(manifest["jobs"]))
+    try:
+        futures = [pool.submit(run_job, j, i + 1, len(todo)) for i, j in enumerate(todo)]
+        for f in futures:
+            while not f.done():  # a short wait: the main thread stays ready for SIGTERM / SIGINT
+                time.sleep(0.2)
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
     manifest.update(finished=datetime.now().isoformat(timespec="seconds"),
                     wall_time_s=round(time.time() - t0, 1))
     write()

@@ -21,12 +21,22 @@ as a Hydra override):
                         srl-train: the plain console script (Hydra re-raises the first failure at the end)
   data_root=DIR         where datasets live (also passed to the jobs)
   sweep_dir=DIR         the multirun folder (default multirun/<name>-<profile>-<timestamp>)
+  rerun=none|changed|all   a rerun into an existing sweep_dir (the same command again) skips the jobs done
+                        with the same config, resumes interrupted ones from their last.ckpt and reruns failed
+                        ones; a job done (or interrupted) with another config stops it (exit 2) unless
+                        rerun=changed (rerun those, replacing their results); rerun=all reruns every job
   dry_run=true          write sweep.json and print the command, launch nothing
+
+    python -m sweeps.run status sweep_dir=DIR    each job's state and the time left (reads files only)
 
 Order of work: generate the dataset when missing (``srl-generate``, in this process's folder), write
 ``<sweep dir>/sweep.json`` (what is expected), launch the multirun (its output is echoed and saved to
 ``<sweep dir>/sweep.log``; ``[sweep]`` lines report progress), then ``sweeps.collect`` writes
 ``results.csv`` and ``results.md``. Exit status 1 when any expected job is missing or failed.
+
+SIGTERM or SIGINT (Ctrl-C) stops every job of the sweep within seconds (each keeps its last checkpoint, and
+records ``"status": "interrupted"``); the exit status is then 128 + the signal's number. Run the same command
+again to resume.
 """
 
 from __future__ import annotations
@@ -34,6 +44,8 @@ from __future__ import annotations
 import json
 import os
 import shlex
+import shutil
+import signal
 import subprocess
 import sys
 import threading
@@ -43,18 +55,16 @@ from pathlib import Path
 
 import yaml
 
-from sweeps.collect import collect
+from sweeps.common import CONF, ROOT, SWEEPS, SweepError, int_option, rerun_option, select
+from sweeps.folders import PID_FILE, job_key, job_state, pid_alive, read_pid_file
+from sweeps.status import eta_line, status_lines
 
-SWEEPS = Path(__file__).resolve().parent
-ROOT = SWEEPS.parent
-CONF = ROOT / "conf"
-OPTIONS = ("profile", "seeds", "columns", "jobs", "gpus", "launcher", "runner", "data_root", "sweep_dir", "dry_run")
+OPTIONS = ("profile", "seeds", "columns", "jobs", "gpus", "launcher", "runner", "data_root", "sweep_dir", "rerun",
+           "dry_run")
 SUBDIR = "${hydra.job.num}_${column}_s${seed}"
-
-
-class SweepError(Exception):
-    """The user's mistake (an unknown definition, column or option, a config that does not compose): ``main``
-    prints one line ``sweeps.run: error: ...`` and exits 2."""
+PLAN = ".plan.json"  # what each job of a rerun does (skip, resume, fresh), read by sweeps.job
+IGNORED_KEYS = ("threads",)  # not part of a job's config when a rerun compares it: parallelism only
+STOP_GRACE_S = 10.0  # after SIGTERM, the jobs get this long to record themselves before SIGKILL
 
 
 def definition_path(name: str) -> Path:
@@ -83,19 +93,6 @@ def load_definition(name: str) -> dict:
                              f"{c['column']}.yaml")
     d["path"] = str(path)
     return d
-
-
-def select(d: dict, opts: dict) -> tuple[list[int], list[dict]]:
-    """The seeds (``seeds=`` or the definition's) and columns (``columns=``, in the definition's order) to run."""
-    seeds = [int(s) for s in (opts["seeds"].split(",") if opts.get("seeds") else d["seeds"])]
-    columns = d["columns"]
-    if opts.get("columns"):
-        wanted = opts["columns"].split(",")
-        unknown = set(wanted) - {c["column"] for c in columns}
-        if unknown:
-            raise SweepError(f"columns not in {d['name']}: {', '.join(sorted(unknown))}")
-        columns = [c for c in columns if c["column"] in wanted]
-    return seeds, columns
 
 
 def parse_argv(argv: list[str]) -> tuple[str, dict, list[str]]:
@@ -127,7 +124,9 @@ def compose_job_config(overrides: list[str]):
         raise SweepError(" ".join(str(e).split())) from e
 
 
-def ensure_dataset(cfg, data_root: str | None, extra: list[str]) -> None:
+def generate_dataset_if_missing(cfg, data_root: str | None, extra: list[str]) -> None:
+    """Run ``srl-generate`` once, in this process, when the dataset folder has no ``dataset.json`` (no lock and
+    no staleness check: the jobs' own ``srl.build.ensure_dataset`` checks staleness)."""
     folder = Path(str(cfg.dataset.dir))
     if (folder / "dataset.json").exists():
         print(f"[sweep] dataset {folder} present")
@@ -140,21 +139,192 @@ def ensure_dataset(cfg, data_root: str | None, extra: list[str]) -> None:
     subprocess.run(cmd, check=True)
 
 
-def progress_monitor(sweep_dir: Path, total: int, stop: threading.Event) -> None:
-    """Print a line each time a job folder gets its metrics.json."""
-    seen: set[Path] = set()
+# ------------------------------------------------------------------------------------------ resume
+def _flat(x, prefix: str = "") -> dict:
+    if isinstance(x, dict):
+        out = {}
+        for k, v in x.items():
+            out.update(_flat(v, f"{prefix}{k}."))
+        return out if out or not prefix else {prefix[:-1]: {}}
+    return {prefix[:-1]: x}
+
+
+def config_diff(old: dict, new: dict) -> list[str]:
+    """The keys whose values differ between two job configs (unresolved, as Hydra saves them), ``key: old ->
+    new``; the keys of ``IGNORED_KEYS`` are left out."""
+    a, b = _flat(old), _flat(new)
+    keys = sorted(k for k in set(a) | set(b) if a.get(k, "<absent>") != b.get(k, "<absent>")
+                  and k.split(".")[0] not in IGNORED_KEYS)
+    return [f"{k}: {a.get(k, '<absent>')} -> {b.get(k, '<absent>')}" for k in keys]
+
+
+def _clear(job_dir: Path, keep_checkpoints: bool) -> None:
+    """Empty a job folder for a rerun (all but Hydra's ``.hydra``), or, resuming, drop its interruption record
+    (``metrics.json``, ``error.txt``, ``job.pid``) and keep everything else."""
+    for p in job_dir.iterdir():
+        if p.name == ".hydra":
+            continue
+        if keep_checkpoints and p.name not in ("metrics.json", "error.txt", PID_FILE):
+            continue
+        shutil.rmtree(p) if p.is_dir() else p.unlink()
+
+
+def plan_rerun(sweep_dir: Path, columns: list[dict], seeds: list[int], compose_column, rerun: str) -> dict:
+    """What each (column, seed) does when the sweep folder already holds job folders (a rerun of the command):
+
+    - ``skip``: done (an ok metrics.json) with the same config: untouched, its job returns at once;
+    - ``resume``: interrupted (SIGTERM/SIGINT record, or no record and no live process) with a
+      ``checkpoints/last.ckpt``, same config: srl-train's resume (``ckpt_path=<its last.ckpt>``);
+    - ``fresh``: not started, failed, interrupted before its first checkpoint, or (``rerun=changed|all``) run with
+      another config: trained from scratch (its folder emptied).
+
+    Refused (SweepError): a job whose process still runs; a done or interrupted job whose config changed, unless
+    ``rerun=changed``. ``compose_column(column)`` gives the column's new config (a plain dict, seed 0)."""
+    folders: dict = {}
+    for ov in sweep_dir.glob("*/.hydra/overrides.yaml"):
+        d = ov.parent.parent
+        folders.setdefault(job_key(d), []).append(d)
+    rank = {"done": 4, "running": 3, "interrupted": 2, "failed": 1}
+    plan, changed, running, composed = {}, [], [], {}
+    for c in columns:
+        col = c["column"]
+        for s in seeds:
+            entry = {"action": "fresh", "dir": None, "state": "not started"}
+            plan[f"{col}|{s}"] = entry
+            states = [(job_state(d), d) for d in folders.get((col, s), [])]
+            if not states:
+                continue
+            st, d = max(states, key=lambda x: (rank[x[0]["state"]], x[1].stat().st_mtime))
+            entry.update(dir=str(d), state=st["state"])
+            if st["state"] == "running":
+                running.append(f"{d.name} (pid {st['pid']})")
+                continue
+            if rerun == "all" or st["state"] == "failed":
+                continue
+            if col not in composed:
+                composed[col] = compose_column(col)
+            new = dict(composed[col], seed=s)
+            try:
+                old = yaml.safe_load((d / ".hydra" / "config.yaml").read_text()) or {}
+            except (OSError, yaml.YAMLError):
+                old = {}
+            diff = config_diff(old, new)
+            if diff:
+                changed.append(f"{d.name} ({'; '.join(diff[:3])}{'; ...' if len(diff) > 3 else ''})")
+                continue  # fresh (rerun=changed)
+            if st["state"] == "done":
+                entry["action"] = "skip"
+            elif st["checkpoint"]:
+                entry["action"] = "resume"
+    if running:
+        raise SweepError(f"sweep_dir={sweep_dir}: job(s) still running: {', '.join(running)}; another sweep uses "
+                         "this folder (stop it first, or wait for it)")
+    if changed and rerun != "changed":
+        raise SweepError(f"sweep_dir={sweep_dir}: {len(changed)} job(s) ran with another config: "
+                         f"{', '.join(changed)}; pass rerun=changed to rerun them with the new one (their results are "
+                         "replaced), or use another sweep_dir")
+    return plan
+
+
+def compose_plain(overrides: list[str]) -> dict:
+    """A job's config as Hydra saves it (``.hydra/config.yaml``: unresolved), as plain data."""
+    from omegaconf import OmegaConf
+
+    return yaml.safe_load(OmegaConf.to_yaml(compose_job_config(overrides))) or {}
+
+
+# ------------------------------------------------------------------------------------------ stopping
+class Stopped(Exception):
+    """SIGTERM or SIGINT reached sweeps.run."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _raise_stopped(signum, _frame):
+    raise Stopped(signum)
+
+
+def _job_pids(sweep_dir: Path) -> list[int]:
+    pids = []
+    for f in sweep_dir.glob(f"*/{PID_FILE}"):
+        info = read_pid_file(f.parent)
+        if pid_alive(info) and info.get("host") in (None, os.uname().nodename):
+            pids.append(int(info["pid"]))
+    return pids
+
+
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+        return True
+    except (ProcessLookupError, PermissionError):
+        return False
+
+
+def stop_jobs(proc: subprocess.Popen | None, sweep_dir: Path, grace: float = STOP_GRACE_S) -> float:
+    """End every process of the sweep: SIGTERM to the multirun's process group (its own session: the launcher
+    and its joblib workers) and to every job named by a live ``job.pid`` (a job records itself as interrupted and
+    exits; its last.ckpt, written atomically at the end of each epoch, is kept); SIGKILL whatever is left after
+    ``grace`` seconds. Returns the seconds it took."""
+    t0 = time.time()
+    pgid = proc.pid if proc is not None else None
+    pids = _job_pids(sweep_dir)
+    for pid in pids:
+        try:
+            os.kill(pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+    if pgid is not None and proc.poll() is None:
+        try:
+            os.killpg(pgid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+    while time.time() - t0 < grace:
+        if proc is not None:
+            proc.poll()
+        if not (pgid is not None and _group_alive(pgid)) and not _job_pids(sweep_dir):
+            break
+        time.sleep(0.1)
+    else:
+        for pid in _job_pids(sweep_dir):
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        if pgid is not None and _group_alive(pgid):
+            try:
+                os.killpg(pgid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+    if proc is not None:
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            pass
+    return time.time() - t0
+
+
+# ------------------------------------------------------------------------------------------ the sweep
+def progress_monitor(sweep_dir: Path, total: int, stop: threading.Event, seen: set[Path], done: int) -> None:
+    """Print a line each time a job folder gets a new metrics.json (``seen``: those there before the launch;
+    ``done``: the jobs skipped as done), with the estimate of the time left (``sweeps.status``)."""
     while True:
-        done = stop.wait(3.0)
+        stopping = stop.wait(3.0)
         for m in sorted(sweep_dir.glob("*/metrics.json")):
             if m in seen:
                 continue
-            seen.add(m)
             try:
                 status = json.loads(m.read_text()).get("status", "?")
-            except ValueError:
+            except (OSError, ValueError):
                 continue  # being written: next round
-            print(f"[sweep] {len(seen)}/{total} finished: {m.parent.name} ({status})", flush=True)
-        if done:
+            seen.add(m)
+            if status == "interrupted":
+                continue
+            done += 1
+            print(f"[sweep] {done}/{total} finished: {m.parent.name} ({status}); {eta_line(sweep_dir)}", flush=True)
+        if stopping:
             return
 
 
@@ -166,8 +336,24 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
 
+def status(argv: list[str]) -> int:
+    """``python -m sweeps.run status sweep_dir=DIR`` (or ``status DIR``)."""
+    dirs = [a.partition("=")[2] if a.startswith("sweep_dir=") else a for a in argv]
+    if len(dirs) != 1 or not dirs[0]:
+        raise SweepError("status needs one sweep folder: python -m sweeps.run status sweep_dir=DIR")
+    folder = Path(dirs[0])
+    if not folder.is_dir():
+        raise SweepError(f"sweep_dir={folder}: no such folder")
+    if not (folder / "sweep.json").is_file():
+        raise SweepError(f"sweep_dir={folder}: not a sweep folder (no sweep.json, which sweeps.run writes first)")
+    print("\n".join(status_lines(folder)), flush=True)
+    return 0
+
+
 def sweep(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "status":
+        return status(argv[1:])
     name, opts, extra = parse_argv(argv)
     if (yaml.safe_load(definition_path(name).read_text()) or {}).get("kind") == "rl":  # an RL table: sweeps.rl_run
         from sweeps.rl_run import rl_sweep
@@ -178,15 +364,18 @@ def sweep(argv: list[str] | None = None) -> int:
     if profile not in d["profiles"]:
         raise SweepError(f"{d['name']} has no profile {profile!r} (has {', '.join(d['profiles'])})")
     seeds, columns = select(d, opts)
+    rerun = rerun_option(opts)
     launcher = opts.get("launcher", "joblib")
     if launcher not in ("joblib", "slurm", "local", "basic"):
         raise SweepError(f"launcher must be joblib, slurm, local or basic, got {launcher!r}")
     runner = opts.get("runner", "job")
     if runner not in ("job", "srl-train"):
         raise SweepError(f"runner must be job or srl-train, got {runner!r}")
-    gpus = int(opts.get("gpus", 0))
+    gpus = int_option(opts, "gpus", 0)
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    jobs = int(opts.get("jobs") or gpus or (2 if profile == "cpu" else 1))
+    jobs = int_option(opts, "jobs") or gpus or (2 if profile == "cpu" else 1)
+    if jobs < 1 or gpus < 0:
+        raise SweepError(f"jobs={jobs} gpus={gpus}: jobs must be >= 1 and gpus >= 0")
     jobs = max(1, min(jobs, len(columns) * len(seeds)))
     if launcher == "local":  # submitit's local executor starts every job at once
         jobs = len(columns) * len(seeds)
@@ -216,6 +405,24 @@ def sweep(argv: list[str] | None = None) -> int:
     shown = ("srl-train " if runner == "srl-train" else "python -m sweeps.job ") + shlex.join(cmd[3:])
     total = len(columns) * len(seeds)
 
+    previous = None
+    if (sweep_dir / "sweep.json").is_file():  # a rerun into the same folder: the same table, resumed
+        try:
+            previous = json.loads((sweep_dir / "sweep.json").read_text())
+        except ValueError:
+            previous = {}
+        for key, value in (("name", d["name"]), ("dataset", d["dataset"]), ("profile", profile)):
+            if previous.get(key) != value:
+                raise SweepError(f"sweep_dir={sweep_dir}: holds a sweep of another {key} ({previous.get(key)!r}, "
+                                 f"not {value!r}); use another sweep_dir")
+    plan = {}
+    if previous is not None and opts.get("dry_run", "false").lower() not in ("1", "true", "yes"):
+        if runner != "job":
+            raise SweepError(f"sweep_dir={sweep_dir} holds a sweep already: resuming needs runner=job")
+        pinned = [*job_overrides, f"sweep_name={sweep_name}"]
+        plan = plan_rerun(sweep_dir, columns, seeds,
+                          lambda col: compose_plain([*pinned, f"experiment=cols/{col}", "seed=0"]), rerun)
+
     sweep_dir.mkdir(parents=True, exist_ok=True)
     manifest = {"name": d["name"], "table": d["table"], "dataset": d["dataset"], "profile": profile,
                 "definition": d["path"], "columns": columns, "seeds": seeds,
@@ -223,6 +430,9 @@ def sweep(argv: list[str] | None = None) -> int:
                 "launcher": launcher, "jobs": jobs if launcher == "joblib" else None, "threads": threads,
                 "runner": runner, "command": shown, "argv": cmd[1:], "cwd": os.getcwd(),
                 "started": datetime.now().isoformat(timespec="seconds")}
+    if previous:
+        manifest["earlier_runs"] = [*previous.get("earlier_runs", []),
+                                    {k: previous.get(k) for k in ("started", "finished", "returncode", "stopped")}]
     (sweep_dir / "sweep.json").write_text(json.dumps(manifest, indent=2))
     print(f"[sweep] {d['name']} ({d['dataset']}, profile {profile}): {len(columns)} columns x {len(seeds)} seeds "
           f"= {total} jobs, {launcher}{f' x{jobs}' if launcher == 'joblib' else ''}"
@@ -231,37 +441,83 @@ def sweep(argv: list[str] | None = None) -> int:
     if opts.get("dry_run", "false").lower() in ("1", "true", "yes"):
         return 0
 
-    try:
-        ensure_dataset(cfg, data_root, extra)
-    except subprocess.CalledProcessError as e:
-        manifest["error"] = f"dataset generation failed: {shlex.join(e.cmd)} exited with {e.returncode}"
-        (sweep_dir / "sweep.json").write_text(json.dumps(manifest, indent=2))
-        print(f"[sweep] {manifest['error']}", file=sys.stderr)
-        return 1
-    env = dict(os.environ, SRL_SWEEP_TOTAL=str(total), PYTHONUNBUFFERED="1")
-    if gpus:
-        env["SRL_SWEEP_GPUS"] = str(gpus)
-    if threads:
-        env.setdefault("OMP_NUM_THREADS", str(threads))
+    actions = [e["action"] for e in plan.values()]
+    if plan:
+        for e in plan.values():
+            if e["dir"] and e["action"] != "skip":
+                _clear(Path(e["dir"]), keep_checkpoints=e["action"] == "resume")
+        (sweep_dir / PLAN).write_text(json.dumps({"jobs": plan}, indent=2))
+        print(f"[sweep] resuming {sweep_dir}: {actions.count('skip')} done (kept), {actions.count('resume')} "
+              f"resumed from their last.ckpt, {actions.count('fresh')} (re)started", flush=True)
+        for e in plan.values():
+            if e["action"] == "fresh" and e["state"] != "not started":
+                print(f"[sweep]   rerun from scratch: {Path(e['dir']).name} (was {e['state']})", flush=True)
+    else:
+        (sweep_dir / PLAN).unlink(missing_ok=True)
+
     t0 = time.time()
+    proc = None
+    handlers = {s: signal.signal(s, _raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
     stop = threading.Event()
-    monitor = threading.Thread(target=progress_monitor, args=(sweep_dir, total, stop), daemon=True)
-    monitor.start()
-    with open(sweep_dir / "sweep.log", "w") as log:
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
-                                bufsize=1)
-        assert proc.stdout is not None
-        for line in proc.stdout:
-            sys.stdout.write(line)
-            log.write(line)
-        rc = proc.wait()
+    monitor = None
+    rc = None
+    try:
+        try:
+            generate_dataset_if_missing(cfg, data_root, extra)
+        except subprocess.CalledProcessError as e:
+            manifest["error"] = f"dataset generation failed: {shlex.join(e.cmd)} exited with {e.returncode}"
+            (sweep_dir / "sweep.json").write_text(json.dumps(manifest, indent=2))
+            print(f"[sweep] {manifest['error']}", file=sys.stderr)
+            return 1
+        if plan and actions.count("skip") == len(actions):
+            print("[sweep] every job is done already: nothing to launch", flush=True)
+            rc = 0
+        else:
+            env = dict(os.environ, SRL_SWEEP_TOTAL=str(total), PYTHONUNBUFFERED="1")
+            env["SRL_SWEEP_PLAN"] = str(sweep_dir / PLAN) if plan else ""
+            if gpus:
+                env["SRL_SWEEP_GPUS"] = str(gpus)
+            if threads:
+                env.setdefault("OMP_NUM_THREADS", str(threads))
+            seen = set(sweep_dir.glob("*/metrics.json"))
+            monitor = threading.Thread(target=progress_monitor, daemon=True,
+                                       args=(sweep_dir, total, stop, seen, actions.count("skip")))
+            monitor.start()
+            with open(sweep_dir / "sweep.log", "a" if previous else "w") as log:
+                # its own session: a signal to this process's group does not reach the jobs half-way; stop_jobs
+                # ends them all (the launcher, its workers, every job.pid) and waits for them
+                proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+                                        bufsize=1, start_new_session=True)
+                assert proc.stdout is not None
+                for line in proc.stdout:
+                    sys.stdout.write(line)
+                    log.write(line)
+                rc = proc.wait()
+    except Stopped as e:
+        print(f"\n[sweep] {e}: stopping every job of the sweep (each keeps its last checkpoint)", flush=True)
+        if proc is not None and proc.stdout is not None:  # keep draining the jobs' output while they stop
+            threading.Thread(target=lambda: [sys.stdout.write(x) for x in proc.stdout], daemon=True).start()
+        took = stop_jobs(proc, sweep_dir)
+        stop.set()
+        manifest.update(finished=datetime.now().isoformat(timespec="seconds"), returncode=None, stopped=str(e),
+                        wall_time_s=round(time.time() - t0, 1))
+        (sweep_dir / "sweep.json").write_text(json.dumps(manifest, indent=2))
+        print(f"[sweep] stopped by {e} ({took:.1f} s to end the jobs); {eta_line(sweep_dir)}; run the same command "
+              f"again to resume (python -m sweeps.run status sweep_dir={sweep_dir})", flush=True)
+        return 128 + e.signum
+    finally:
+        for s, h in handlers.items():
+            signal.signal(s, h)
     stop.set()
-    monitor.join()
+    if monitor is not None:
+        monitor.join()
     manifest.update(finished=datetime.now().isoformat(timespec="seconds"), returncode=rc,
                     wall_time_s=round(time.time() - t0, 1))
     (sweep_dir / "sweep.json").write_text(json.dumps(manifest, indent=2))
     if rc:
         print(f"[sweep] the multirun exited with status {rc} (see {sweep_dir / 'sweep.log'}); collecting anyway")
+    from sweeps.collect import collect  # matplotlib: only once there is something to collect
+
     summary = collect(sweep_dir)
     print(Path(summary["results_md"]).read_text())
     print(f"[sweep] {summary['ok']}/{summary['expected']} jobs ok in {time.time() - t0:.0f} s; "
@@ -269,7 +525,5 @@ def sweep(argv: list[str] | None = None) -> int:
     return 0 if rc == 0 and not summary["failed"] else 1
 
 
-if __name__ == "__main__":  # through the imported module, so that sweeps.rl_run raises this same SweepError
-    from sweeps.run import main as _main
-
-    sys.exit(_main())
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,60 @@
+"""What ``sweeps.run`` (table sweeps) and ``sweeps.rl_run`` (RL sweeps) share: the project's folders, the user's
+error and the selection of seeds and columns. Imports nothing heavy (no torch, Hydra or matplotlib), so that
+``python -m sweeps.run status`` stays fast."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+SWEEPS = Path(__file__).resolve().parent
+ROOT = SWEEPS.parent
+CONF = ROOT / "conf"
+
+
+class SweepError(Exception):
+    """The user's mistake (an unknown definition, column or option, a config that does not compose, a rerun whose
+    config changed): ``sweeps.run`` prints one line ``sweeps.run: error: ...`` and exits 2."""
+
+
+def int_option(opts: dict, key: str, default: int | None = None) -> int | None:
+    """``opts[key]`` as an integer (``default`` when absent or empty); anything else is the user's error."""
+    value = opts.get(key)
+    if value in (None, ""):
+        return default
+    try:
+        return int(value)
+    except ValueError:
+        raise SweepError(f"{key}={value}: expected an integer") from None
+
+
+def int_list(key: str, text: str) -> list[int]:
+    """``0,1,2`` as a list of integers; anything else is the user's error, named by its key."""
+    try:
+        values = [int(s) for s in text.split(",")]
+    except ValueError:
+        raise SweepError(f"{key}={text}: expected comma-separated integers, e.g. {key}=0,1,2") from None
+    return values
+
+
+def select(d: dict, opts: dict) -> tuple[list[int], list[dict]]:
+    """The seeds (``seeds=`` or the definition's) and columns (``columns=``, in the definition's order) to run."""
+    seeds = int_list("seeds", opts["seeds"]) if opts.get("seeds") else [int(s) for s in d["seeds"]]
+    if len(set(seeds)) != len(seeds):
+        raise SweepError(f"seeds={opts.get('seeds')}: a seed is given twice")
+    columns = d["columns"]
+    if opts.get("columns"):
+        wanted = opts["columns"].split(",")
+        unknown = set(wanted) - {c["column"] for c in columns}
+        if unknown:
+            raise SweepError(f"columns not in {d['name']}: {', '.join(sorted(unknown))}")
+        columns = [c for c in columns if c["column"] in wanted]
+    return seeds, columns
+
+
+def rerun_option(opts: dict) -> str:
+    """``rerun=``: ``none`` (default: a job whose config changed stops the sweep), ``changed`` (rerun those jobs
+    with the new config, replacing their results) or ``all`` (rerun every job)."""
+    value = opts.get("rerun") or "none"
+    if value not in ("none", "changed", "all"):
+        raise SweepError(f"rerun={value}: expected none, changed or all")
+    return value

@@ -1,0 +1,142 @@
+"""``python -m sweeps.run status sweep_dir=DIR``: each job's state and an estimate of the time left.
+
+Reads files only (``sweep.json``, each job folder's ``.hydra/overrides.yaml``, ``metrics.json`` or ``rl.json``,
+``job.pid``) and ``/proc`` (is a job's process alive): no torch, Hydra or matplotlib, so it answers at once on
+a folder of any size. The same estimate follows each ``[sweep] k/N finished`` line of a running sweep."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from sweeps.folders import expected_jobs, job_key, job_state
+
+STATES = ("done", "running", "interrupted", "failed", "not started")
+
+
+def _table_jobs(sweep_dir: Path, manifest: dict) -> list[dict]:
+    """One row per expected (column, seed) of a table sweep, from its job folders (the best folder when a
+    (column, seed) has several: done, then running, then the newest)."""
+    folders: dict = {}
+    for ov in sweep_dir.glob("*/.hydra/overrides.yaml"):
+        d = ov.parent.parent
+        folders.setdefault(job_key(d), []).append(d)
+    rank = {"done": 4, "running": 3, "interrupted": 2, "failed": 1}
+    rows = []
+    keys = expected_jobs(manifest) if manifest else sorted(k for k in folders if None not in k)
+    for k in [*keys, *sorted((k for k in folders if k not in keys and None not in k), key=str)]:
+        best = None
+        for d in folders.get(k, []):
+            st = job_state(d)
+            cand = (rank[st["state"]], d.stat().st_mtime)
+            if best is None or cand > best[0]:
+                best = (cand, d, st)
+        row = {"column": k[0], "seed": k[1], "dir": None, "state": "not started", "reason": None,
+               "wall_time_s": None, "elapsed_s": None, "checkpoint": False, "pid": None}
+        if best:
+            row.update(best[2], dir=str(best[1]))
+        rows.append(row)
+    return rows
+
+
+def _rl_jobs(manifest: dict) -> list[dict]:
+    rows = []
+    for e in manifest.get("expected", []):
+        d = Path(e["dir"])
+        row = {"column": e["column"], "seed": e["seed"], "dir": str(d), "state": "not started", "reason": None,
+               "wall_time_s": None, "elapsed_s": None, "checkpoint": False, "pid": None}
+        if d.is_dir() and any(d.iterdir()):
+            row.update(job_state(d, "rl.json"))
+        rows.append(row)
+    return rows
+
+
+def sweep_jobs(sweep_dir: str | Path) -> tuple[dict, list[dict]]:
+    """(manifest, one row per expected job: column, seed, dir, state, reason, wall_time_s, elapsed_s, ...)."""
+    sweep_dir = Path(sweep_dir)
+    try:
+        manifest = json.loads((sweep_dir / "sweep.json").read_text())
+    except OSError:
+        manifest = {}
+    rows = _rl_jobs(manifest) if manifest.get("kind") == "rl" else _table_jobs(sweep_dir, manifest)
+    return manifest, rows
+
+
+def estimate(rows: list[dict], parallel: int) -> tuple[float | None, str]:
+    """Seconds left and how they were estimated: each job to go takes the mean wall time of the done jobs of its
+    column (else of all done jobs); a running job has its elapsed time deducted; ``parallel`` jobs at a time."""
+    done = [r for r in rows if r["state"] == "done" and isinstance(r["wall_time_s"], (int, float))]
+    todo = [r for r in rows if r["state"] != "done"]
+    if not todo:
+        return 0.0, "nothing left"
+    if not done:
+        return None, "no job done yet"
+    overall = sum(r["wall_time_s"] for r in done) / len(done)
+    by_col: dict = {}
+    for r in done:
+        by_col.setdefault(r["column"], []).append(r["wall_time_s"])
+    left = 0.0
+    for r in todo:
+        times = by_col.get(r["column"])
+        mean = sum(times) / len(times) if times else overall
+        left += max(0.0, mean - (r["elapsed_s"] or 0.0)) if r["state"] == "running" else mean
+    parallel = max(1, min(parallel, len(todo)))
+    plural = "s" if len(todo) > 1 else ""
+    return left / parallel, (f"{len(todo)} job{plural} to go, {parallel} at a time; {overall:.0f} s a job on "
+                             f"average over {len(done)} done")
+
+
+def fmt_duration(seconds: float | None) -> str:
+    if seconds is None or not math.isfinite(seconds):
+        return "unknown"
+    seconds = round(seconds)
+    if seconds < 90:
+        return f"{seconds} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+def parallelism(manifest: dict) -> int:
+    """Jobs at a time of a sweep (its manifest's ``jobs``; 1 when unknown)."""
+    try:
+        return max(1, int(manifest.get("jobs") or 1))
+    except (TypeError, ValueError):
+        return 1
+
+
+def eta_line(sweep_dir: str | Path) -> str:
+    """``about 3 min left (5 jobs to go, 2 at a time; 40 s a job on average over 4 done)``."""
+    manifest, rows = sweep_jobs(sweep_dir)
+    left, how = estimate(rows, parallelism(manifest))
+    return f"about {fmt_duration(left)} left ({how})" if left is not None else f"time left unknown ({how})"
+
+
+def status_lines(sweep_dir: str | Path) -> list[str]:
+    manifest, rows = sweep_jobs(sweep_dir)
+    counts = {s: sum(r["state"] == s for r in rows) for s in STATES}
+    title = manifest.get("name") or Path(sweep_dir).name
+    what = (f"env {manifest.get('env')}" if manifest.get("kind") == "rl" else
+            f"{manifest.get('dataset', '?')}, profile {manifest.get('profile', '?')}")
+    lines = [f"[status] {title} ({what}): {len(rows)} jobs: " + ", ".join(f"{counts[s]} {s}" for s in STATES)]
+    width = max([len(f"{r['column']} seed {r['seed']}") for r in rows] or [0])
+    for r in rows:
+        label = f"{r['column']} seed {r['seed']}".ljust(width)
+        if r["state"] == "done":
+            extra = f"{r['wall_time_s']:.0f} s" if isinstance(r["wall_time_s"], (int, float)) else ""
+        elif r["state"] == "running":
+            extra = f"for {fmt_duration(r['elapsed_s'])} (pid {r['pid']})"
+        elif r["state"] == "interrupted":
+            extra = (f"{r['reason']}; " if r["reason"] else "") + (
+                "resumes from checkpoints/last.ckpt" if r["checkpoint"] else "restarts (no checkpoint)")
+        elif r["state"] == "failed":
+            extra = str(r["reason"]).splitlines()[0] if r["reason"] else ""
+        else:
+            extra = ""
+        where = f"  {Path(r['dir']).name}" if r["dir"] else ""
+        lines.append(f"  {label}  {r['state']:<11} {extra}{where}".rstrip())
+    left, how = estimate(rows, parallelism(manifest))
+    lines.append(f"[status] {'about ' + fmt_duration(left) + ' left' if left is not None else 'time left unknown'}"
+                 f" ({how})")
+    return lines
