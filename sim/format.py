@@ -53,6 +53,17 @@ WRITER_META_KEYS = (
 
 #: with ``verify_checksums=None`` frames.npy is hashed only when it is at most this big
 AUTO_VERIFY_MAX_BYTES = 256 * 2**20
+# Images that srl-train can learn from: its encoders and decoder halve the image five times. srl-generate
+# refuses other sizes (sim.record.generate_from_config) and srl.config.check_config applies the same rule.
+IMAGE_SIZE_MULTIPLE = 32
+
+
+def image_size_problem(size: int) -> str | None:
+    """Why ``size`` is not a trainable image size (``must be a multiple of 32 ...``), or None."""
+    if size < IMAGE_SIZE_MULTIPLE or size % IMAGE_SIZE_MULTIPLE:
+        return (f"must be a multiple of {IMAGE_SIZE_MULTIPLE} (>= {IMAGE_SIZE_MULTIPLE}) for the encoders/decoder, "
+                f"got {size}")
+    return None
 
 _CHUNK = 8 * 2**20
 

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from sim import scenes
-from sim.format import EXTRA_PREFIX, DatasetError, DatasetWriter, load_dataset
+from sim.format import EXTRA_PREFIX, DatasetError, DatasetWriter, image_size_problem, load_dataset
 from sim.leftovers import remove_stale
 
 #: generator-config keys that define a dataset (compared when the target folder exists)
@@ -289,6 +289,10 @@ def generate_from_config(cfg) -> Path:
     launch directory (Hydra's original working directory when run under Hydra).
     """
     ds = cfg["dataset"]
+    size = cfg["image_size"]
+    problem = image_size_problem(size) if isinstance(size, int) and size >= 16 else None  # < 16: _check_args
+    if problem:  # a dataset srl-train would refuse: not written at all
+        raise GenerateError(f"image_size {problem} (srl-train's rule)")
     out_dir = _absolute(str(ds["dir"]))
     return generate_dataset(
         scene=ds["scene"], out_dir=out_dir, episodes=int(cfg["episodes"]), steps=int(cfg["steps"]),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from sim.format import image_size_problem
 from srl.errors import UserError
 from srl.module import PRIOR_NAMES
 
@@ -39,8 +40,9 @@ def check_config(cfg, dataset_dir: Path | None = None) -> None:
              f"({'conv1, bn1, relu, maxpool, layer1..layer4' if name == 'resnet18' else 'its 5 conv blocks'})")
     if cfg.backbone.get("frozen_cache", "off") not in ("auto", "on", "off"):
         fail("backbone.frozen_cache", f"expected auto, on or off, got {cfg.backbone.frozen_cache!r}")
-    if _num(cfg, "image_size") < 32 or _num(cfg, "image_size") % 32:
-        fail("image_size", f"must be a multiple of 32 (>= 32) for the encoders/decoder, got {cfg.image_size}")
+    problem = image_size_problem(_num(cfg, "image_size"))
+    if problem:
+        fail("image_size", problem)
     for key in ("batch_size", "epochs"):
         if _num(cfg, key) < 1:
             fail(key, f"must be >= 1, got {cfg[key]}")

@@ -114,8 +114,17 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
     sweep_dir.mkdir(parents=True, exist_ok=True)
     manifests = [json.loads((d / "sweep.json").read_text()) if (d / "sweep.json").exists() else {}
                  for d in sweep_dirs]
+    for d, m in zip(sweep_dirs, manifests, strict=True):
+        if m.get("kind") == "rl":
+            raise CollectError(f"{d}: an RL sweep folder: collect it with `python -m sweeps.collect_rl {d}`")
     manifest = manifests[0] if len(manifests) == 1 else merge_manifests(manifests)
     jobs = find_jobs(sweep_dirs)
+    strays = [j for j in jobs if j["column"] is None or j["seed"] is None]  # e.g. plain srl-train runs
+    jobs = [j for j in jobs if j not in strays]
+    for d, m in zip(sweep_dirs, manifests, strict=True):
+        if not m and not any(Path(j["dir"]).is_relative_to(d) for j in jobs):
+            raise CollectError(f"{d}: not a sweep folder (no sweep.json, and no job folder whose "
+                               ".hydra/overrides.yaml names experiment=cols/<column> and seed=)")
     found = {(j["column"], j["seed"]): j for j in jobs}
 
     columns = [dict(c) for c in manifest.get("columns", [])]
@@ -193,8 +202,11 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
         md += ["| " + " | ".join(r) + " |" for r in tables[sp]]
         md.append("")
     md += [NOTE.format(paper_split=paper_split), "", "## Missing or failed jobs", ""]
-    if not bad:
+    if not bad and not strays:
         md.append("None: every expected job wrote an ok metrics.json.")
+    for j in strays:
+        md.append(f"- `{j['dir']}`: left out, not a job of a column (no experiment=cols/<column> or seed in its "
+                  ".hydra/overrides.yaml)")
     for col, seed, j in bad:
         if j is None:
             md.append(f"- {col}, seed {seed}: missing (no job folder: the job was never launched or the sweep "

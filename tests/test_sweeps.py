@@ -1,13 +1,17 @@
 """Sweeps: the column recipes compose, the smoke sweep runs as a real Hydra multirun (joblib, 2 jobs) and is
-collected, a failing job is reported, and the collector's statistics on a hand-made sweep folder."""
+collected, a failing job is reported, and the collector's statistics on a hand-made sweep folder. Resume and
+stop: a sweep killed with kill -9 resumes (done jobs kept, the interrupted one from its last.ckpt) to the
+results of an uninterrupted one; SIGTERM ends every job process; a changed config is refused; ``status``."""
 
 from __future__ import annotations
 
 import csv
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -19,12 +23,24 @@ from sweeps.collect import collect
 ROOT = Path(__file__).resolve().parent.parent
 COLS = sorted(p.stem for p in (ROOT / "conf" / "experiment" / "cols").glob("*.yaml"))
 TABLES = ["table1", "table2", "table3", "table4", "smoke"]
+LONGER = ["epochs=5"]  # the smoke sweep with a few more epochs (debug=fast: 2): time to stop a job half-way
+
+
+def _env() -> dict:
+    return dict(os.environ, OMP_NUM_THREADS="1", WANDB_MODE="offline")
 
 
 def _sweep(args: list[str], timeout: int = 600) -> subprocess.CompletedProcess:
-    env = dict(os.environ, OMP_NUM_THREADS="1", WANDB_MODE="offline")
-    return subprocess.run([sys.executable, "-m", "sweeps.run", *args], cwd=ROOT, env=env, capture_output=True,
+    return subprocess.run([sys.executable, "-m", "sweeps.run", *args], cwd=ROOT, env=_env(), capture_output=True,
                           text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def smoke_sweep(data_root, tiny_button_dir, tmp_path_factory):
+    """The smoke sweep, uninterrupted (joblib, 2 jobs, ``LONGER``): (its folder, its CompletedProcess)."""
+    sweep = tmp_path_factory.mktemp("smoke") / "sweep"
+    p = _sweep(["smoke", "jobs=2", f"data_root={data_root}", f"sweep_dir={sweep}", *LONGER])
+    return sweep, p
 
 
 def _section(md: str, split: str) -> str:
@@ -96,9 +112,8 @@ def test_dry_run_writes_the_manifest(tmp_path):
         assert part in m["command"], part
 
 
-def test_smoke_sweep_is_a_real_multirun(data_root, tiny_button_dir, tmp_path):
-    sweep = tmp_path / "sweep"
-    p = _sweep(["smoke", "jobs=2", f"data_root={data_root}", f"sweep_dir={sweep}"])
+def test_smoke_sweep_is_a_real_multirun(smoke_sweep):
+    sweep, p = smoke_sweep
     assert p.returncode == 0, p.stdout[-4000:] + p.stderr[-4000:]
     assert "Joblib.Parallel(n_jobs=2" in p.stdout and "[sweep] 3/3 finished" in p.stdout
     manifest = json.loads((sweep / "sweep.json").read_text())
@@ -262,3 +277,233 @@ def test_collector_merges_the_pieces_of_one_table(tmp_path):
                        capture_output=True, text=True)
     assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
     assert "srl-collect: error: the sweep folders disagree on 'name'" in p.stderr
+
+
+# ------------------------------------------------------------------------------------ resume, stop, status
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except OSError:
+        return False
+
+
+def _descendants(pid: int) -> set[int]:
+    """Every process below ``pid`` (from /proc: ppid links)."""
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    out, todo = set(), [pid]
+    while todo:
+        for c in children.get(todo.pop(), []):
+            if c not in out:
+                out.add(c)
+                todo.append(c)
+    return out
+
+
+def _status(path: Path) -> str | None:
+    try:
+        return json.loads(path.read_text()).get("status")
+    except (OSError, ValueError):
+        return None
+
+
+def _start_and_wait(args: list[str], log: Path, need_done: bool, timeout: float = 300):
+    """Start a sweep in its own session; return (process, a job folder mid-training: last.ckpt, no metrics.json)
+    once one is (and, with ``need_done``, once another job has finished ok)."""
+    proc = subprocess.Popen([sys.executable, "-m", "sweeps.run", *args], cwd=ROOT, env=_env(),
+                            stdout=open(log, "w"), stderr=subprocess.STDOUT, start_new_session=True)  # noqa: SIM115
+    sweep = Path(next(a for a in args if a.startswith("sweep_dir=")).split("=", 1)[1])
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        done = [m for m in sweep.glob("*/metrics.json") if _status(m) == "ok"]
+        training = [d for d in sweep.glob("*_s0") if (d / "checkpoints" / "last.ckpt").is_file()
+                    and not (d / "metrics.json").exists() and (d / "job.pid").is_file()]
+        if training and (done or not need_done):
+            return proc, training[0]
+        assert proc.poll() is None, log.read_text()[-3000:]
+        time.sleep(0.02)
+    proc.kill()
+    raise AssertionError(f"no job was caught training in {timeout} s: {log.read_text()[-3000:]}")
+
+
+@pytest.mark.slow
+def test_a_killed_sweep_resumes_to_the_uninterrupted_results(smoke_sweep, data_root, tmp_path):
+    """kill -9 of the whole sweep (sweeps.run, the multirun, its workers) after one job finished and while another
+    trains; the same command again keeps the finished job untouched, resumes the interrupted one from its
+    last.ckpt, and collects the results.csv of the uninterrupted sweep. (About a minute on 2 cores: slow.)"""
+    import torch
+
+    reference, _ = smoke_sweep
+    sweep = tmp_path / "sweep"
+    args = ["smoke", "jobs=2", f"data_root={data_root}", f"sweep_dir={sweep}", *LONGER]
+    proc, training = _start_and_wait(args, tmp_path / "first.log", need_done=True)
+    pids = [json.loads(f.read_text())["pid"] for f in sweep.glob("*/job.pid")]
+    os.killpg(proc.pid, signal.SIGKILL)  # a crash: nothing gets to record itself
+    for pid in pids:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    proc.wait()
+    time.sleep(0.5)
+    done = {m.parent.name: (m.stat().st_mtime_ns, m.read_bytes()) for m in sweep.glob("*/metrics.json")
+            if _status(m) == "ok"}
+    assert done and training.name not in done
+    interrupted = [d for d in sweep.glob("*_s0") if d.name not in done and (d / "checkpoints" / "last.ckpt").is_file()]
+    assert training in interrupted
+    epochs = [torch.load(d / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)["epoch"]
+              for d in interrupted]
+
+    status = subprocess.run([sys.executable, "-m", "sweeps.run", "status", f"sweep_dir={sweep}"], cwd=ROOT,
+                            capture_output=True, text=True, timeout=60)
+    assert status.returncode == 0, status.stderr
+    line = next(x for x in status.stdout.splitlines() if x.endswith(training.name))
+    assert "interrupted killed" in line and "resumes from checkpoints/last.ckpt" in line, status.stdout
+
+    p = _sweep(args)
+    assert p.returncode == 0, p.stdout[-4000:] + p.stderr[-4000:]
+    for name in done:  # not rerun: its files untouched
+        assert "already done" in p.stdout and name in p.stdout
+        m = sweep / name / "metrics.json"
+        assert (m.stat().st_mtime_ns, m.read_bytes()) == done[name], name
+    for d, epoch in zip(interrupted, epochs, strict=True):
+        column = d.name.split("_", 1)[1].rsplit("_s", 1)[0]
+        assert f"resuming: {column} seed 0 from {d / 'checkpoints' / 'last.ckpt'}" in p.stdout
+        if epoch < 4:  # stopped before its last epoch (not in its final evaluation): the remaining epochs ran
+            assert (d / "csv_resumed" / "metrics.csv").is_file()
+    assert "[sweep] 3/3 finished" in p.stdout and "left" in p.stdout
+    assert sorted(_csv(sweep / "results.csv"), key=str) == sorted(_csv(reference / "results.csv"), key=str)
+
+
+def test_sigterm_ends_every_job_and_leaves_them_resumable(data_root, tiny_button_dir, tmp_path):
+    """SIGTERM to sweeps.run alone (its jobs run in another process group): within seconds no process of the sweep
+    is left (the joblib workers included), and the interrupted job says so and keeps its last.ckpt."""
+    import torch
+
+    sweep = tmp_path / "sweep"
+    args = ["smoke", "jobs=2", f"data_root={data_root}", f"sweep_dir={sweep}", *LONGER]
+    proc, training = _start_and_wait(args, tmp_path / "sweep.log", need_done=False)
+    tree = _descendants(proc.pid)
+    job_pid = json.loads((training / "job.pid").read_text())["pid"]
+    assert job_pid in tree
+    t0 = time.time()
+    os.kill(proc.pid, signal.SIGTERM)
+    assert proc.wait(timeout=30) == 128 + signal.SIGTERM
+    took = time.time() - t0
+    deadline = time.time() + 3
+    while time.time() < deadline and any(_alive(p) for p in tree):
+        time.sleep(0.1)
+    assert not [p for p in tree if _alive(p)], f"processes of the sweep survived: {[p for p in tree if _alive(p)]}"
+    assert took < 15, took
+    log = (tmp_path / "sweep.log").read_text()
+    assert "[sweep] SIGTERM: stopping every job" in log and "interrupted by SIGTERM" in log
+    record = json.loads((training / "metrics.json").read_text())
+    assert record["status"] == "interrupted" and record["signal"] == "SIGTERM"
+    assert not (training / "job.pid").exists()
+    ckpt = torch.load(training / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
+    assert "state_dict" in ckpt and ckpt["epoch"] >= 0
+    status = subprocess.run([sys.executable, "-m", "sweeps.run", "status", f"sweep_dir={sweep}"], cwd=ROOT,
+                            capture_output=True, text=True, timeout=60)
+    assert "interrupted by SIGTERM; resumes from checkpoints/last.ckpt" in status.stdout, status.stdout
+    assert json.loads((sweep / "sweep.json").read_text())["stopped"] == "SIGTERM"
+
+
+def test_a_rerun_keeps_done_jobs_and_refuses_a_changed_config(smoke_sweep, data_root):
+    sweep, _ = smoke_sweep
+    args = ["smoke", "jobs=2", f"data_root={data_root}", f"sweep_dir={sweep}", *LONGER]
+    files = {p: (p.stat().st_mtime_ns, p.stat().st_size) for p in sweep.rglob("*") if p.is_file()}
+    p = _sweep([*args, "lr=0.002"])
+    assert p.returncode == 2, p.stdout[-3000:] + p.stderr[-3000:]
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("sweeps.run: error: "), p.stderr
+    assert "3 job(s) ran with another config" in lines[0] and "lr: 0.001 -> 0.002" in lines[0]
+    assert "rerun=changed" in lines[0] and "1_priors5_freeze3_s0" in lines[0]
+    assert {p: (p.stat().st_mtime_ns, p.stat().st_size) for p in sweep.rglob("*") if p.is_file()} == files
+    # the same command again: every job is done, nothing is launched, the jobs' files stay as they were
+    p = _sweep(args)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    assert "3 done (kept), 0 resumed" in p.stdout and "nothing to launch" in p.stdout
+    for path, stamp in files.items():
+        if path.parent != sweep:  # results.* and sweep.json are rewritten; the job folders are not
+            assert (path.stat().st_mtime_ns, path.stat().st_size) == stamp, path
+
+
+@pytest.mark.parametrize("args,message", [
+    (["table2", "seeds=x"], "seeds=x: expected comma-separated integers"),
+    (["table2", "jobs=two"], "jobs=two: expected an integer"),
+    (["table2", "rerun=some"], "rerun=some: expected none, changed or all"),
+    (["status", "sweep_dir=/nonexistent"], "sweep_dir=/nonexistent: no such folder"),
+])
+def test_bad_options_are_one_line(args, message, tmp_path):
+    p = _sweep([*args, f"sweep_dir={tmp_path / 's'}"] if args[0] != "status" else args, timeout=120)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and len(lines) == 1 and lines[0].startswith("sweeps.run: error: "), p.stderr
+    assert message in lines[0]
+
+
+def test_collect_refuses_a_folder_that_is_not_a_sweep(tmp_path):
+    run = tmp_path / "outputs" / "train" / "run1"  # a plain srl-train run: no sweep.json, no column
+    (run / ".hydra").mkdir(parents=True)
+    (run / ".hydra" / "overrides.yaml").write_text("[]\n")
+    (run / ".hydra" / "config.yaml").write_text("seed: 0\n")
+    for folder in (tmp_path / "outputs", tmp_path / "outputs" / "train"):
+        p = subprocess.run([sys.executable, "-m", "sweeps.collect", str(folder), "--quiet"], cwd=ROOT,
+                           capture_output=True, text=True)
+        lines = p.stderr.strip().splitlines()
+        assert p.returncode == 2 and len(lines) == 1, p.stderr
+        assert lines[0].startswith(f"srl-collect: error: {folder}: not a sweep folder"), p.stderr
+        assert not (folder / "results.md").exists()
+
+
+def test_status_of_50_jobs_reads_files_only_and_is_fast(tmp_path):
+    """A synthetic folder of 50 expected jobs in every state; ``status`` answers in well under 2 s and imports no
+    torch, Lightning, Hydra or matplotlib."""
+    cols = [f"c{i}" for i in range(10)]
+    (tmp_path / "sweep.json").write_text(json.dumps({
+        "name": "t", "table": 2, "dataset": "d", "profile": "cpu", "jobs": 2, "columns": [{"column": c} for c in cols],
+        "seeds": list(range(5)), "expected": [{"column": c, "seed": s} for c in cols for s in range(5)]}))
+    from sweeps.folders import write_pid_file
+
+    states = {}
+    for n, (c, s) in enumerate((c, s) for c in cols for s in range(5)):
+        if n >= 40:
+            continue  # 10 not started
+        d = tmp_path / f"{n}_{c}_s{s}"
+        (d / ".hydra").mkdir(parents=True)
+        (d / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump([f"experiment=cols/{c}", f"seed={s}"]))
+        kind = ["done", "done", "done", "running", "interrupted", "failed", "killed", "done"][n % 8]
+        states[(c, s)] = kind
+        if kind == "done":
+            (d / "metrics.json").write_text(json.dumps({"status": "ok", "wall_time_s": 60.0}))
+        elif kind == "running":
+            write_pid_file(d)  # this test's own process: alive
+        elif kind == "interrupted":
+            (d / "checkpoints").mkdir()
+            (d / "checkpoints" / "last.ckpt").write_bytes(b"x")
+            (d / "metrics.json").write_text(json.dumps({"status": "interrupted", "signal": "SIGTERM"}))
+        elif kind == "failed":
+            (d / "metrics.json").write_text(json.dumps({"status": "failed", "error": "RuntimeError: boom\nmore"}))
+        else:  # killed: a pid file of a process that is gone
+            (d / "job.pid").write_text(json.dumps({"pid": 2**22 + 1, "start_ticks": 1, "host": None, "started": 0}))
+    code = ("import sys, time; t = time.time(); import sweeps.run as r; rc = r.main(['status', sys.argv[1]]); "
+            "heavy = {'torch', 'lightning', 'hydra', 'matplotlib', 'omegaconf'} & set(sys.modules); "
+            "assert not heavy, heavy; print(f'took {time.time() - t:.3f}'); sys.exit(rc)")
+    t0 = time.time()
+    p = subprocess.run([sys.executable, "-c", code, f"sweep_dir={tmp_path}"], cwd=ROOT, capture_output=True,
+                       text=True, timeout=60)
+    wall = time.time() - t0
+    assert p.returncode == 0, p.stderr
+    assert wall < 2.0, wall  # the whole command, interpreter start included
+    out = p.stdout.splitlines()
+    assert out[0] == "[status] t (d, profile cpu): 50 jobs: 20 done, 5 running, 10 interrupted, 5 failed, " \
+                     "10 not started", out[0]
+    assert sum("failed      RuntimeError: boom" in x for x in out) == 5
+    assert sum("interrupted by SIGTERM; resumes from checkpoints/last.ckpt" in x for x in out) == 5
+    assert sum("restarts (no checkpoint)" in x for x in out) == 5
+    # 30 jobs to go at 60 s each, 2 at a time (the running ones have run for a moment): about 15 min
+    assert out[-2].startswith("[status] about 15 min left (30 jobs to go, 2 at a time; 60 s a job"), out[-2]
