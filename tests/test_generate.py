@@ -67,6 +67,15 @@ def test_cli_errors(tmp_path):
     assert res.returncode == 2 and "srl-generate: error: image_size must be an integer >= 16" in res.stderr
 
 
+def test_cli_refuses_an_image_size_srl_train_cannot_use(tmp_path):
+    """srl-train needs a multiple of 32 (srl.config.check_config): srl-generate refuses the others up front."""
+    res = _cli(tmp_path, "dataset=tiny_mobile", "image_size=50", "workers=1")
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1, res.stderr
+    assert lines[0].startswith("srl-generate: error: image_size must be a multiple of 32 (>= 32)") and "50" in lines[0]
+    assert not (tmp_path / "tiny_mobile-50px").exists()
+
+
 def test_bad_arguments(tmp_path):
     for kwargs, msg in (({"scene": "nope"}, "unknown scene 'nope'"), ({"episodes": 0}, "episodes"),
                         ({"steps": 1}, "steps"), ({"image_size": 15}, "image_size"), ({"workers": 0}, "workers")):

@@ -94,6 +94,18 @@ def test_a_failing_job_is_listed_and_the_others_run(tmp_path):
     md = (sweep / "rl-results.md").read_text()
     assert "Missing or failed jobs" in md and "1_random_s0: srl-rl exited with 2" in md
     assert (sweep / "rl-learning_curves.png").stat().st_size > 10_000
+    # the same command again keeps the ok job and reruns the failed one; another override is refused (one line)
+    ok_json = (sweep / "0_ground_truth_s0" / "rl.json")
+    stamp = (ok_json.stat().st_mtime_ns, ok_json.read_bytes())
+    p = _sweep([str(definition), f"sweep_dir={sweep}", "eval.episodes=3"])
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and len(lines) == 1 and lines[0].startswith("sweeps.run: error: "), p.stderr
+    assert "0_ground_truth_s0" in lines[0] and "eval.episodes=3" in lines[0] and "rerun=changed" in lines[0]
+    p = _sweep([str(definition), f"sweep_dir={sweep}"])
+    assert p.returncode == 1, p.stdout[-3000:] + p.stderr[-3000:]
+    assert "[rl-sweep] job 1/2 already done: ground_truth seed 0" in p.stdout
+    assert "[rl-sweep] job 2/2 restarted from step 0: random seed 0" in p.stdout
+    assert (ok_json.stat().st_mtime_ns, ok_json.read_bytes()) == stamp
     # an expected job that left no rl.json at all is listed as missing by the collector
     (sweep / "0_ground_truth_s0" / "rl.json").unlink()
     c = subprocess.run([sys.executable, "-m", "sweeps.collect_rl", str(sweep)], cwd=ROOT, capture_output=True,
