@@ -11,8 +11,9 @@
    ``<sweep dir>/.gpu<i>.lock`` and trains on ``trainer.devices=[i]``.
 3. Resume and stop. While it runs, the job's folder holds ``job.pid`` (its process: ``sweeps.run status`` and
    ``sweeps.run``'s stop read it). SIGTERM or SIGINT ends the job at once: it records ``"status":
-   "interrupted"`` in ``metrics.json`` (its ``checkpoints/last.ckpt``, saved atomically by Lightning after each
-   epoch, is kept) and its process exits (a joblib worker must not go on to the next job). A rerun of the sweep
+   "interrupted"`` in ``metrics.json`` (its ``checkpoints/last.ckpt``, saved by Lightning after each epoch
+   through an fsspec transaction, is kept) and its process exits (a joblib worker must not go on to the next
+   job). A rerun of the sweep
    (``SRL_SWEEP_PLAN``, written by ``sweeps.run``) tells each job to skip (done with the same config: returns
    at once), resume (``ckpt_path=<its last.ckpt>``: srl-train's resume) or start afresh.
 

@@ -266,7 +266,7 @@ def _group_alive(pgid: int) -> bool:
 def stop_jobs(proc: subprocess.Popen | None, sweep_dir: Path, grace: float = STOP_GRACE_S) -> float:
     """End every process of the sweep: SIGTERM to the multirun's process group (its own session: the launcher
     and its joblib workers) and to every job named by a live ``job.pid`` (a job records itself as interrupted and
-    exits; its last.ckpt, written atomically at the end of each epoch, is kept); SIGKILL whatever is left after
+    exits; its last.ckpt, written at the end of each epoch, is kept); SIGKILL whatever is left after
     ``grace`` seconds. Returns the seconds it took."""
     t0 = time.time()
     pgid = proc.pid if proc is not None else None
