@@ -100,13 +100,13 @@ class Chromium:
     def open(self, url: str, ready_js: str, timeout: float = 60.0) -> dict:
         """Navigate to ``url`` and wait until the expression ``ready_js`` is truthy (or ``timeout``).
         Returns {"value": ready_js's value, "seconds": wall time from navigation, "errors": script errors and
-        console errors}."""
+        console errors, "remote_requests": what it fetched beyond file: and data: URLs}."""
         if self.session is None:
             targets = self.call("Target.getTargets", session=None)["targetInfos"]
             page = next(t for t in targets if t["type"] == "page")
             self.session = self.call("Target.attachToTarget", {"targetId": page["targetId"], "flatten": True},
                                      session=None)["sessionId"]
-            for m in ("Runtime.enable", "Page.enable", "Log.enable"):
+            for m in ("Runtime.enable", "Page.enable", "Log.enable", "Network.enable"):
                 self.call(m)
             self.call("Emulation.setDeviceMetricsOverride", {"width": self.width, "height": self.height,
                                                              "deviceScaleFactor": 1, "mobile": False})
@@ -120,7 +120,15 @@ class Chromium:
             if value:
                 break
             time.sleep(0.05)
-        return {"value": value, "seconds": time.monotonic() - t0, "errors": self.errors()}
+        return {"value": value, "seconds": time.monotonic() - t0, "errors": self.errors(),
+                "remote_requests": self.remote_requests()}
+
+    def remote_requests(self) -> list[str]:
+        """URLs the page requested since the last navigation other than file: and data: ones (an offline page
+        has none)."""
+        urls = [e["params"].get("request", {}).get("url", "") for e in self.events
+                if e.get("method") == "Network.requestWillBeSent"]
+        return [u for u in urls if not u.startswith(("file:", "data:", "about:"))]
 
     def errors(self) -> list[str]:
         """Uncaught exceptions and console.error / error-level log entries seen since the last navigation
@@ -175,7 +183,8 @@ class Chromium:
 VIEWER_READY = ("(function(){var s=document.getElementById('viewer-status');"
                 "return s && s.getAttribute('data-state') !== 'loading' ? {state: s.getAttribute('data-state'), "
                 "text: s.textContent, load_ms: Number(s.getAttribute('data-load-ms')), "
-                "selftest_ms: Number(s.getAttribute('data-selftest-ms')), marks: JSON.parse(s.getAttribute('data-marks') || '{}'), "
+                "selftest_ms: Number(s.getAttribute('data-selftest-ms')), "
+                "marks: JSON.parse(s.getAttribute('data-marks') || '{}'), "
                 "frame_pixel: s.getAttribute('data-frame-pixel')} : null})()")
 
 
@@ -188,8 +197,9 @@ def open_viewer(path: str | Path, screenshot: str | Path | None = None, selftest
     url = Path(path).resolve().as_uri() + ("#selftest" if selftest else "")
     with Chromium(**kw) as b:
         res = b.open(url, VIEWER_READY, timeout=timeout)
-        if screenshot is not None and res["value"]:
+        if screenshot is not None:  # also when not ready: it shows what went wrong
             time.sleep(0.3)  # let the last WebGL frame reach the compositor
             res["screenshot"] = str(b.screenshot(screenshot))
     status = res.pop("value") or {"state": "timeout", "text": f"not ready after {timeout} s"}
+
     return {**status, **res}

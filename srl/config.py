@@ -48,6 +48,8 @@ def check_config(cfg, dataset_dir: Path | None = None) -> None:
         fail("lr", f"must be > 0, got {cfg.lr}")
     if cfg.callbacks.get("evaluate", "last") not in ("last", "best"):
         fail("callbacks.evaluate", f"expected last or best, got {cfg.callbacks.evaluate!r}")
+    if not isinstance(cfg.callbacks.get("viewer", True), bool):
+        fail("callbacks.viewer", f"expected true or false, got {cfg.callbacks.viewer!r}")
     if cfg.dataset.action_match not in ACTION_MATCH:
         fail("dataset.action_match", f"expected one of {', '.join(ACTION_MATCH)}, got {cfg.dataset.action_match!r}")
     if method == "priors":

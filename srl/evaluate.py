@@ -22,6 +22,7 @@ def main(argv=None) -> int:
     p.add_argument("target", help="run folder (outputs/train/...) or a .ckpt inside one")
     p.add_argument("--k", type=int, default=None, help="k of the KNN-MSE (default: the run's knn_k)")
     p.add_argument("--no-nieqa", action="store_true", help="skip NIEQA")
+    p.add_argument("--no-viewer", action="store_true", help="do not write viewer.html (the interactive viewer)")
     p.add_argument("--out", default=None, help="output folder (default: the run folder)")
     args = p.parse_args(argv)
     try:
@@ -52,7 +53,8 @@ def evaluate(args) -> int:
         module = build_module(cfg, dm)
     out = Path(args.out) if args.out else run_dir
     out.mkdir(parents=True, exist_ok=True)
-    metrics = evaluate_module(module, dm, out, k=args.k or int(cfg.knn_k), nieqa=not args.no_nieqa)
+    metrics = evaluate_module(module, dm, out, k=args.k or int(cfg.knn_k), nieqa=not args.no_nieqa,
+                              viewer=not args.no_viewer)
     base.update(metrics)
     (out / "metrics.json").write_text(json.dumps(base, indent=2, default=float))
     v = metrics["val"]

@@ -13,7 +13,9 @@ which calls :func:`evaluate_module` at its end.  Writes into the run folder:
   and ``reward``;
 - ``plots/state_space_val.png``, ``plots/state_space_all.png`` (paper Fig. 3-5),
   ``plots/neighbours.png`` (paper Fig. 6: validation queries and their nearest neighbours in learned space),
-  and for the autoencoder ``plots/reconstructions.png`` (validation frames and their reconstructions).
+  and for the autoencoder ``plots/reconstructions.png`` (validation frames and their reconstructions);
+- ``viewer.html`` (``viewer=True``; ``callbacks.viewer=false`` turns it off for a training run, ``--no-viewer`` for
+  ``srl-evaluate``): the interactive state-space viewer of all frames (:mod:`srl.viewer`), one self-contained file.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from srl.metrics import all_metrics, knn_indices
 from srl.models import IMAGENET_MEAN, IMAGENET_STD
 from srl.pairs import at_reference
 from srl.plots import neighbour_grid_figure, reconstruction_figure, state_space_figure
+from srl.viewer import write_viewer
 
 NIEQA_MAX_DIM = 16
 
@@ -53,7 +56,7 @@ def encode_frames(module, dm, which: str = "all") -> np.ndarray:
 
 
 def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bool = True,
-                    figures: bool = True, title: str = "", loggers=()) -> dict:
+                    figures: bool = True, title: str = "", loggers=(), viewer: bool = True) -> dict:
     """Metrics + figures for ``states`` (one row per frame of ``dm``'s dataset, in order).
 
     NIEQA is skipped for states of more than ``NIEQA_MAX_DIM`` dimensions (the raw-pixel baseline): ASIM
@@ -95,6 +98,10 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
                                                    title=f"{title} nearest neighbours in learned space")
         for key, path in figs.items():  # every figure drawn here, to TensorBoard and W&B
             log_figure(loggers, f"eval/{key}", path)
+    if figures and viewer:
+        write_viewer(out_dir / "viewer.html", states, gt, reward, ep, dm.data.frames, step=a.get("step"),
+                     val_mask=np.isin(np.arange(len(gt)), va), k=k, title=title or "learned states",
+                     gt_names=dm.meta.get("state_names"))
     flat = {f"eval/{split}/{k_}": v for split in ("val", "train", "all") for k_, v in metrics[split].items()
             if isinstance(v, (int, float)) and np.isfinite(v)}
     for logger in loggers:  # TensorBoard: with the config as hyper-parameters (HParams view)
@@ -106,11 +113,12 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
 
 
 def evaluate_module(module, dm, out_dir: Path, k: int = 5, nieqa: bool = True, figures: bool = True,
-                    loggers=()) -> dict:
+                    loggers=(), viewer: bool = True) -> dict:
     """``module=None`` evaluates the ground truth itself (the floor row)."""
     states = dm.arrays["state"].astype(np.float32) if module is None else encode_frames(module, dm)
     title = "ground truth" if module is None else getattr(module, "method", None) or type(module).__name__
-    metrics = evaluate_states(states, dm, out_dir, k=k, nieqa=nieqa, figures=figures, title=title, loggers=loggers)
+    metrics = evaluate_states(states, dm, out_dir, k=k, nieqa=nieqa, figures=figures, title=title, loggers=loggers,
+                              viewer=viewer)
     if figures and hasattr(module, "dae"):  # the autoencoder: does it reconstruct the robot?
         path = reconstructions(module, dm, Path(out_dir) / "plots" / "reconstructions.png")
         for logger in loggers:

@@ -100,7 +100,8 @@ def run(cfg: DictConfig) -> dict:
                    {"name": dm.reference.name, "point": dm.reference.point.tolist(),
                     "tolerance": dm.reference.tolerance.tolist()}}
         metrics = evaluate_module(module, dm, run_dir, k=int(cfg.knn_k), nieqa=bool(cfg.nieqa),
-                                  figures=bool(cfg.evaluate_at_end), loggers=loggers)
+                                  figures=bool(cfg.evaluate_at_end), loggers=loggers,
+                                  viewer=bool(cfg.callbacks.get("viewer", True)))
         metrics.update({"config": summary, "wall_time_s": round(time.time() - t0, 2), "status": "ok"})
         (run_dir / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2))
         print(f"[srl-train] {method}: val KNN-MSE {metrics['val']['knn_mse']:.4g} "

@@ -66,6 +66,7 @@ def test_every_method_and_backbone_instantiates(method, backbone, synthetic_dir,
     (["dataset.action_match=fuzzy"], "dataset.action_match"),
     (["image_size=50"], "image_size"),
     (["callbacks.evaluate=middle"], "callbacks.evaluate"),
+    (["callbacks.viewer=maybe"], "callbacks.viewer"),
     (["priors.weights.temporal=0", "priors.weights.proportionality=0", "priors.weights.repeatability=0",
       "priors.weights.causality=0", "priors.weights.reference_point=0"], "priors.weights"),
 ])

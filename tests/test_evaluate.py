@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 from hydra_utils import compose_train
 
+from bench.browser import CHROMIUM, open_viewer
 from srl.evaluate import main as evaluate_main
 from srl.training import run
 
@@ -39,13 +41,24 @@ def test_evaluate_run_folder_writes_metrics_and_figures(trained_run, capsys):
     for fig in ("state_space_val.png", "state_space_all.png", "neighbours.png"):
         assert (trained_run / "plots" / fig).stat().st_size > 1000
     assert "val KNN-MSE" in capsys.readouterr().out
+    assert (trained_run / "viewer.html").stat().st_size > 4_000_000  # plotly.js inlined
+
+
+@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"{CHROMIUM} is absent: apt-get install -y chromium")
+def test_evaluated_run_viewer_opens_in_chromium(trained_run, tmp_path):
+    if not (trained_run / "viewer.html").exists():
+        assert evaluate_main([str(trained_run), "--no-nieqa"]) == 0
+    res = open_viewer(trained_run / "viewer.html", screenshot=tmp_path / "shot.png")
+    assert res["state"] == "ready" and res["errors"] == [] and res["remote_requests"] == [], res
+    assert res["frame_pixel"].endswith(",255")  # the hovered frame was drawn
 
 
 def test_evaluate_checkpoint_to_other_folder(trained_run, tmp_path):
     ckpt = next((trained_run / "checkpoints").glob("best-*.ckpt"))
-    assert evaluate_main([str(ckpt), "--no-nieqa", "--k", "3", "--out", str(tmp_path)]) == 0
+    assert evaluate_main([str(ckpt), "--no-nieqa", "--k", "3", "--no-viewer", "--out", str(tmp_path)]) == 0
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["k"] == 3 and "nieqa_local" not in m["val"]
+    assert (tmp_path / "states.npz").exists() and not (tmp_path / "viewer.html").exists()
 
 
 def test_evaluate_missing_target_is_a_clear_error(tmp_path, capsys):

@@ -26,6 +26,7 @@ def _check_run_folder(run_dir: Path, trained: bool = True) -> dict:
         assert m["knn_mse"] >= 0 and m["knn_mse_floor"] > 0 and m["knn_mse_ratio"] > 0
     assert (run_dir / "states.npz").exists()
     assert (run_dir / "plots" / "state_space_val.png").exists() and (run_dir / "plots" / "neighbours.png").exists()
+    assert (run_dir / "viewer.html").exists()  # callbacks.viewer: true by default
     if trained:
         assert (run_dir / "checkpoints" / "last.ckpt").exists()
         assert list((run_dir / "checkpoints").glob("best-*.ckpt"))
@@ -54,8 +55,10 @@ def test_ground_truth_is_the_floor(tiny_button_dir, tmp_path):
 
 
 def test_four_priors_log_pair_counts(synthetic_dir, tmp_path):
-    cfg = compose_train(["priors=four", f"dataset.dir={synthetic_dir}", "state_dim=2", *FAST], tmp_path)
+    cfg = compose_train(["priors=four", f"dataset.dir={synthetic_dir}", "state_dim=2", "callbacks.viewer=false", *FAST],
+                        tmp_path)
     run(cfg)
+    assert (tmp_path / "plots" / "neighbours.png").exists() and not (tmp_path / "viewer.html").exists()
     header = (tmp_path / "csv" / "metrics.csv").read_text().splitlines()[0]
     assert "pairs/same_action" in header and "pairs/causality" in header and "train/reference_point" not in header
 
