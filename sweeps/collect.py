@@ -204,7 +204,13 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
         md.append("|" + "---|" * len(header))
         md += ["| " + " | ".join(r) + " |" for r in tables[sp]]
         md.append("")
-    md += [NOTE.format(paper_split=paper_split), "", "## Missing or failed jobs", ""]
+    from os.path import relpath  # here, not at the top: this block is the viewer links' whole change (issue 21)
+
+    viewers = [(col, seed, Path(found[(col, seed)]["dir"]).resolve() / "viewer.html") for col, seed in expected
+               if (col, seed) in found and (Path(found[(col, seed)]["dir"]) / "viewer.html").exists()]
+    md += [NOTE.format(paper_split=paper_split), "", "## Viewers", ""] + ([  # a relative link per job's viewer.html
+        f"- {col}, seed {seed}: [viewer.html]({relpath(path, sweep_dir.resolve())})" for col, seed, path in viewers]
+        or ["No job folder has a viewer.html."]) + ["", "## Missing or failed jobs", ""]
     if not bad:
         md.append("None: every expected job wrote an ok metrics.json.")
     for col, seed, j in bad:

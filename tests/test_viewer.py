@@ -113,3 +113,27 @@ def test_viewer_opens_in_headless_chromium(d, tmp_path):
     assert a == 255 and (r, g, b) != (0, 0, 0)  # the hovered point's frame was drawn
     non_white, colours = _not_blank(Path(res["screenshot"]))
     assert non_white > 0.05 and colours > 20, (non_white, colours)
+
+
+def test_results_md_links_each_jobs_viewer(tmp_path):
+    """srl-collect: results.md has a relative link to every job's viewer.html (none for a job without one)."""
+    import yaml
+
+    from sweeps.collect import collect
+
+    sweep = tmp_path / "sweep"
+    cols = [{"column": "ground_truth", "paper": "ground_truth"}, {"column": "priors5_freeze3", "paper": "priors5"}]
+    sweep.mkdir()
+    (sweep / "sweep.json").write_text(json.dumps({"name": "t", "table": 2, "dataset": "d", "profile": "cpu",
+                                                  "columns": cols, "seeds": [0]}))
+    for name, col in (("0_gt", "ground_truth"), ("1_p5", "priors5_freeze3")):
+        d = sweep / name
+        (d / ".hydra").mkdir(parents=True)
+        (d / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump([f"experiment=cols/{col}", "seed=0"]))
+        (d / "metrics.json").write_text(json.dumps({"status": "ok", "val": {"knn_mse": 0.5}, "all": {}}))
+    (sweep / "1_p5" / "viewer.html").write_text("<html></html>")
+    collect(sweep, draw=False)
+    viewers = (sweep / "results.md").read_text().split("## Viewers")[1].split("##")[0]
+    assert "- priors5_freeze3, seed 0: [viewer.html](1_p5/viewer.html)" in viewers and "ground_truth" not in viewers
+    collect(sweep, draw=False, out_dir=tmp_path / "elsewhere")  # collected elsewhere: the link still resolves
+    assert "(../sweep/1_p5/viewer.html)" in (tmp_path / "elsewhere" / "results.md").read_text()
