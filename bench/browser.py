@@ -111,6 +111,7 @@ class Chromium:
             self.call("Emulation.setDeviceMetricsOverride", {"width": self.width, "height": self.height,
                                                              "deviceScaleFactor": 1, "mobile": False})
         self.events.clear()
+        cpu0 = self.cpu_seconds()
         t0 = time.monotonic()
         self.call("Page.navigate", {"url": url})
         value = None
@@ -120,8 +121,31 @@ class Chromium:
             if value:
                 break
             time.sleep(0.05)
-        return {"value": value, "seconds": time.monotonic() - t0, "errors": self.errors(),
+        return {"value": value, "seconds": time.monotonic() - t0, "cpu_seconds": self.cpu_seconds() - cpu0,
+                "errors": self.errors(),
                 "remote_requests": self.remote_requests()}
+
+    def cpu_seconds(self) -> float:
+        """CPU time (user + system) used so far by the browser and all its child processes (renderer, GPU
+        process with the software WebGL): on a busy machine a better measure of the page's cost than wall time."""
+        tick = os.sysconf("SC_CLK_TCK")
+        children: dict[int, list[int]] = {}
+        stats: dict[int, float] = {}
+        for d in os.listdir("/proc"):
+            if not d.isdigit():
+                continue
+            try:
+                fields = Path(f"/proc/{d}/stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            children.setdefault(int(fields[1]), []).append(int(d))  # fields[1]: the parent pid
+            stats[int(d)] = (int(fields[11]) + int(fields[12])) / tick  # utime, stime
+        total, todo = 0.0, [self.proc.pid]
+        while todo:
+            pid = todo.pop()
+            total += stats.get(pid, 0.0)
+            todo += children.get(pid, [])
+        return total
 
     def remote_requests(self) -> list[str]:
         """URLs the page requested since the last navigation other than file: and data: ones (an offline page
