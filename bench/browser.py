@@ -212,13 +212,13 @@ VIEWER_READY = ("(function(){var s=document.getElementById('viewer-status');"
                 "frame_pixel: s.getAttribute('data-frame-pixel')} : null})()")
 
 
-def open_viewer(path: str | Path, screenshot: str | Path | None = None, selftest: bool = True,
+def open_viewer(path: str | Path, screenshot: str | Path | None = None, selftest: bool = True, point: int = 0,
                 timeout: float = 60.0, **kw) -> dict:
     """Open ``viewer.html`` (:mod:`srl.viewer`) in a fresh headless Chromium; with ``selftest`` the page hovers
-    and selects its first point itself (``#selftest``). Returns the page's status ({state, text, load_ms
-    (performance.now() at ready: from navigation, real time), selftest_ms, frame_pixel}), the errors, the wall
-    seconds; ``screenshot``: a PNG of the page once ready."""
-    url = Path(path).resolve().as_uri() + ("#selftest" if selftest else "")
+    and selects its point number ``point`` itself (``#selftest&point=i``). Returns the page's status ({state, text,
+    load_ms (performance.now() at ready: from navigation, real time), selftest_ms, marks, frame_pixel}), the
+    errors, the remote requests, the wall and CPU seconds; ``screenshot``: a PNG of the page once ready."""
+    url = Path(path).resolve().as_uri() + (f"#selftest&point={point}" if selftest else "")
     with Chromium(**kw) as b:
         res = b.open(url, VIEWER_READY, timeout=timeout)
         if screenshot is not None:  # also when not ready: it shows what went wrong

@@ -100,7 +100,8 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
             log_figure(loggers, f"eval/{key}", path)
     if figures and viewer:
         write_viewer(out_dir / "viewer.html", states, gt, reward, ep, dm.data.frames, step=a.get("step"),
-                     val_mask=np.isin(np.arange(len(gt)), va), k=k, title=title or "learned states",
+                     val_mask=np.isin(np.arange(len(gt)), va), k=k,
+                     title=f"{dm.meta.get('name', 'dataset')}: {title or 'learned states'}",
                      gt_names=dm.meta.get("state_names"))
     flat = {f"eval/{split}/{k_}": v for split in ("val", "train", "all") for k_, v in metrics[split].items()
             if isinstance(v, (int, float)) and np.isfinite(v)}

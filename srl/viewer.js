@@ -108,8 +108,9 @@ function ready() {
   if (status.getAttribute("data-state") === "error") return;
   var t0 = performance.now();
   colour("reward", true);
-  if (location.hash.indexOf("selftest") >= 0) {  // the browser test: hover and select the first point
-    hover(0); select(0);
+  if (location.hash.indexOf("selftest") >= 0) {  // the browser test: hover and select a point (#selftest&point=i)
+    var m = location.hash.match(/point=(\d+)/), p0 = m ? Number(m[1]) % n : 0;
+    hover(p0); select(p0);
     var px = fctx.getImageData(frame.width / 2, frame.height / 2, 1, 1).data;
     status.setAttribute("data-frame-pixel", px[0] + "," + px[1] + "," + px[2] + "," + px[3]);
     status.setAttribute("data-selftest-ms", (performance.now() - t0).toFixed(1));

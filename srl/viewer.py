@@ -149,7 +149,7 @@ def _figure(learned: np.ndarray, gt: np.ndarray, axes_l: list[str], axes_g: list
                               marker={"size": 2.5 if three else 4, "color": colors}), row=1, col=col)
         if three:
             fig.update_scenes(dict(xaxis_title=axes[0], yaxis_title=axes[1], zaxis_title=axes[2], aspectmode="data",
-                                   camera={"eye": {"x": 1.6, "y": 1.6, "z": 1.0}}), row=1, col=col)
+                                   camera={"eye": {"x": 1.45, "y": 1.45, "z": 0.9}}), row=1, col=col)
         else:
             fig.update_xaxes(title_text=axes[0], row=1, col=col)
             fig.update_yaxes(title_text=axes[1], row=1, col=col, scaleanchor=None)
@@ -160,9 +160,9 @@ def _figure(learned: np.ndarray, gt: np.ndarray, axes_l: list[str], axes_g: list
             scatter = go.Scatter3d if three else go.Scatter
             empty = {"x": [], "y": [], **({"z": []} if three else {})}
             if kind == "lines":
-                kw = {"mode": "lines", "line": {"color": "#000000", "width": 3 if three else 1.5}}
+                kw = {"mode": "lines", "line": {"color": "#000000", "width": 4 if three else 1.5}}
             elif kind == "picked":
-                kw = {"mode": "markers", "marker": {"size": 7 if three else 10, "color": "#ffd400",
+                kw = {"mode": "markers", "marker": {"size": 9 if three else 10, "color": "#ffd400",
                                                     "line": {"color": "#000000", "width": 1}}}
             else:
                 kw = {"mode": "markers", "marker": {"size": 8 if three else 12, "color": "#ff00ff", "opacity": 0.8}}
