@@ -11,7 +11,7 @@ NaN, so ``loss.backward()`` always works and yields finite gradients.
 
 The registry :data:`PRIORS` (name -> :class:`Prior`: its loss on one step's states, the pair sets it reads, the
 learnt part it needs, if any) is what ``priors.weights.<name>`` refers to: the LightningModule
-(:mod:`srl.module`) evaluates every registered prior with a weight > 0 and the config checks
+(:mod:`srl.methods.priors`) evaluates every registered prior with a weight > 0 and the config checks
 (:func:`check_weights`) read the names from it. A new prior is a function here with ``@register_prior``
 (docs/extending.md). The episode prior's discriminator and gradient-reversal layer are here too: plain PyTorch,
 no Lightning or Hydra.

@@ -22,6 +22,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import sys
 from datetime import datetime
 from pathlib import Path
@@ -90,7 +91,7 @@ def shown_path(path: Path) -> str:
     for base in (PAPER_CSV.parent.parent, Path.cwd()):
         if path.is_relative_to(base.resolve()):
             return str(path.relative_to(base.resolve()))
-    return str(path)
+    return path.name  # outside both: the folder name alone, never the machine's path
 
 
 def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "train"), paper_split: str = "train",
@@ -201,7 +202,12 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
         md.append("|" + "---|" * len(header))
         md += ["| " + " | ".join(r) + " |" for r in tables[sp]]
         md.append("")
-    md += [NOTE.format(paper_split=paper_split), "", "## Missing or failed jobs", ""]
+    viewers = [(col, seed, Path(found[(col, seed)]["dir"]).resolve() / "viewer.html") for col, seed in expected
+               if (col, seed) in found and (Path(found[(col, seed)]["dir"]) / "viewer.html").exists()]
+    md += [NOTE.format(paper_split=paper_split), "", "## Viewers", ""] + ([  # a relative link per job's viewer.html
+        f"- {col}, seed {seed}: [viewer.html]({os.path.relpath(path, sweep_dir.resolve())})"
+        for col, seed, path in viewers]
+        or ["No job folder has a viewer.html."]) + ["", "## Missing or failed jobs", ""]
     if not bad and not strays:
         md.append("None: every expected job wrote an ok metrics.json.")
     for j in strays:
