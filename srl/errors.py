@@ -6,7 +6,7 @@ keeps the traceback for everything else (our bugs). The kinds:
 - :class:`srl.config.ConfigError`: a bad value in the training config (the message starts with the key);
 - :class:`sim.format.DatasetError`: a dataset folder or file that is missing, stale or corrupt (names the file);
 - :class:`CheckpointError`: a run folder or checkpoint that is missing or cannot be read (names the file);
-- pretrained-weight errors of :mod:`srl.models` (a weights file that is missing or unreadable, or the ImageNet
+- pretrained-weight errors of :mod:`srl.backbones` (a weights file that is missing or unreadable, or the ImageNet
   weights that cannot be downloaded offline): their messages start with ``backbone.pretrained``, the key to
   change.
 """

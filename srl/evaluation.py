@@ -139,7 +139,7 @@ def reconstruct(module, frames_uint8: torch.Tensor) -> np.ndarray:
 
 
 def to_image(x: torch.Tensor, mode: str = "simple") -> np.ndarray:
-    """The inverse of :func:`srl.models.preprocess`: normalised (n, 3, H, W) -> (n, H, W, 3) in [0, 1] units."""
+    """The inverse of :func:`srl.backbones.preprocess`: normalised (n, 3, H, W) -> (n, H, W, 3) in [0, 1] units."""
     if mode == "imagenet":
         x = x * torch.tensor(IMAGENET_STD).view(3, 1, 1) + torch.tensor(IMAGENET_MEAN).view(3, 1, 1)
     else:

@@ -1,4 +1,4 @@
-"""Tests for srl/models.py (fast: small inputs, 1-2 threads)."""
+"""Tests for srl/backbones/ (fast: small inputs, 1-2 threads)."""
 
 from __future__ import annotations
 

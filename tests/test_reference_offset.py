@@ -1,4 +1,4 @@
-"""srl/diagnostics.py: the reference-offset spread on states with known per-sequence offsets."""
+"""srl/reference_offset.py: the reference-offset spread on states with known per-sequence offsets."""
 
 from __future__ import annotations
 
