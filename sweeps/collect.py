@@ -91,7 +91,7 @@ def shown_path(path: Path) -> str:
     for base in (PAPER_CSV.parent.parent, Path.cwd()):
         if path.is_relative_to(base.resolve()):
             return str(path.relative_to(base.resolve()))
-    return path.name  # outside both: the folder name alone, never the machine's path
+    return path.name or str(path)  # outside both: the folder's name alone, not the machine's path
 
 
 def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "train"), paper_split: str = "train",

@@ -233,7 +233,8 @@ def test_gpu_slots_are_exclusive(tmp_path):
 
 
 def test_results_md_shows_the_sweep_folder_relative(tmp_path, monkeypatch):
-    """results.md names the sweep folder relative to the project root, else to the working directory."""
+    """results.md names the sweep folder relative to the project root, else to the working directory, else by its
+    name alone."""
     from sweeps.collect import shown_path
 
     sweep = tmp_path / "multirun" / "t-cpu"
@@ -244,6 +245,7 @@ def test_results_md_shows_the_sweep_folder_relative(tmp_path, monkeypatch):
     assert "Sweep folder `multirun/t-cpu`;" in (sweep / "results.md").read_text()
     assert shown_path(ROOT / "multirun" / "x") == "multirun/x"
     assert shown_path(Path("/")) == "/"
+    assert shown_path(Path("/elsewhere/t-cpu")) == "t-cpu"  # outside both: the name, not the machine's path
 
 
 def test_collector_merges_the_pieces_of_one_table(tmp_path):
