@@ -72,12 +72,13 @@ __all__ = [
     "CHILDREN_DESCRIPTION",
     "WEIGHTS_FILE",
     "WEIGHTS_PACKAGE",
-    "EfficientNetLite0",
     "EfficientNetLiteEncoder",
     "SameConv2d",
     "convert_efficientnet_pytorch_keys",
     "lite0_classifier",
     "lite0_imagenet_state_dict",
+    "lite0_trunk",
+    "lite0_weights_path",
     "load_lite0_state_dict",
 ]
 
@@ -186,20 +187,20 @@ class _Head(nn.Module):
         return self.act(self.bn(self.conv(x)))
 
 
-class EfficientNetLite0(nn.Sequential):
+def lite0_trunk(input_norm: str = "imagenet") -> nn.Sequential:
     """The 18-child trunk (:data:`CHILDREN`): stem, 16 MBConv blocks, head; ``(N, 3, H, W)`` ->
-    ``(N, 1280, ceil(H/32), ceil(W/32))``. State-dict keys: ``0.conv.weight``, ``5.expand_conv.weight``, ..."""
+    ``(N, 1280, ceil(H/32), ceil(W/32))``. State-dict keys: ``0.conv.weight``, ``5.expand_conv.weight``, ...
 
-    def __init__(self, input_norm: str = "imagenet") -> None:
-        layers: list[nn.Module] = [_Stem(input_norm)]
-        c = STEM_CHANNELS
-        for repeats, kernel, stride, expand, c_out in STAGES:
-            for r in range(repeats):
-                layers.append(MBConv(c, c_out, kernel, stride if r == 0 else 1, expand))
-                c = c_out
-        layers.append(_Head(c))
-        super().__init__(*layers)
-        assert len(self) == len(CHILDREN)
+    A plain ``nn.Sequential`` (slicing it gives the prefix / the rest)."""
+    layers: list[nn.Module] = [_Stem(input_norm)]
+    c = STEM_CHANNELS
+    for repeats, kernel, stride, expand, c_out in STAGES:
+        for r in range(repeats):
+            layers.append(MBConv(c, c_out, kernel, stride if r == 0 else 1, expand))
+            c = c_out
+    layers.append(_Head(c))
+    assert len(layers) == len(CHILDREN)
+    return nn.Sequential(*layers)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -211,7 +212,7 @@ _FIXED_KEYS = {"_conv_stem.": "0.conv.", "_bn0.": "0.bn.", "_conv_head.": "17.co
 
 
 def convert_efficientnet_pytorch_keys(sd: dict[str, Tensor]) -> dict[str, Tensor]:
-    """efficientnet_pytorch's Lite0 keys -> :class:`EfficientNetLite0`'s (``_fc.*`` -> ``fc.*``, kept).
+    """efficientnet_pytorch's Lite0 keys -> :func:`lite0_trunk`'s (``_fc.*`` -> ``fc.*``, kept).
 
     ``_blocks.N._name.x`` -> ``{N+1}.name.x``; ``_conv_stem``/``_bn0`` -> ``0.conv``/``0.bn``;
     ``_conv_head``/``_bn1`` -> ``17.conv``/``17.bn``. Unknown keys are kept unchanged (the loader reports them).
@@ -276,7 +277,7 @@ def lite0_imagenet_state_dict() -> dict[str, Tensor]:
     return load_lite0_state_dict(lite0_weights_path())
 
 
-def _load_trunk(trunk: EfficientNetLite0, sd: dict[str, Tensor], source: str) -> None:
+def _load_trunk(trunk: nn.Sequential, sd: dict[str, Tensor], source: str) -> None:
     sd = {k: v for k, v in sd.items() if not k.startswith("fc.")}
     expected, got = set(trunk.state_dict().keys()), set(sd.keys())
     missing, unexpected = sorted(expected - got), sorted(got - expected)
@@ -297,7 +298,7 @@ def lite0_classifier(pretrained: bool | str | os.PathLike = True, input_norm: st
 
     Logits for ``(N, 3, H, W)`` input normalised as ``input_norm`` (TF's dropout before the FC is identity in eval).
     """
-    trunk = EfficientNetLite0(input_norm)
+    trunk = lite0_trunk(input_norm)
     fc = nn.Linear(HEAD_CHANNELS, 1000)
     if pretrained is not False:
         sd = lite0_imagenet_state_dict() if pretrained is True else load_lite0_state_dict(pretrained)
@@ -344,7 +345,7 @@ class EfficientNetLiteEncoder(_FreezableEncoder):
         if isinstance(pool_size, bool) or not isinstance(pool_size, int) or pool_size < 1:
             raise ValueError(f"pool_size must be an integer >= 1, got {pool_size!r}")
         self.pool_size = pool_size
-        self.backbone = EfficientNetLite0(input_norm)
+        self.backbone = lite0_trunk(input_norm)
         if isinstance(pretrained, str) and pretrained.strip().lower() in ("", "false", "none", "null"):
             pretrained = False
         self.pretrained = pretrained if isinstance(pretrained, bool) or pretrained is None else str(pretrained)
