@@ -1,0 +1,116 @@
+"""Throughput of the EfficientNet-Lite0 encoder (srl/efficientnet.py) against the small CNN, per freeze depth.
+
+For each image size and ``freeze`` (0 = the whole network trains; 9 = stem + blocks 1-8 frozen; 17 = all but
+the head conv frozen; 18 = only the MLP head trains), images/s of
+
+* ``fwd``     - the forward pass in training mode, without autograd graph (as validation does, per image);
+* ``fwd+bwd`` - forward, one scalar loss, backward, as a training step.
+
+With ``freeze > 0`` only the trainable part is timed, ``trainable_rest`` on the frozen prefix's outputs computed
+once beforehand - what training costs per step with the frozen-prefix cache (srl/feature_cache.py). The small
+CNN (srl.models.CNNEncoder, freeze 0) at 64 px is measured in the same run; "x cnn" is the cell's img/s over the
+CNN's img/s of the same column. Each cell is the best of ``--rounds`` (interleaved, each at least ``--min-time``
+s after ``--warmup`` steps). fp32; ``--channels-last`` for the channels_last memory format.
+
+    PYTHONPATH=. .venv/bin/python bench/bench_efficientnet.py                    # CPU, 2 threads
+    PYTHONPATH=. .venv/bin/python bench/bench_efficientnet.py --sizes 64 --freezes 0 --channels-last
+
+The numbers depend on how loaded the machine is (the load average is printed): compare ratios within one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import torch
+
+from srl.efficientnet import EfficientNetLiteEncoder
+from srl.models import CNNEncoder
+
+
+def _sync(device: torch.device) -> None:
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
+
+
+def _load() -> str:
+    return f"{os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else "?"
+
+
+def bench_cell(model, size, batch, backward, channels_last, device, warmup, min_iters, min_time) -> float:
+    """img/s of ``model.trainable_rest`` on its frozen prefix's output (the whole forward when freeze=0)."""
+    torch.manual_seed(0)
+    model = model.to(device).train()
+    x = torch.randn(batch, 3, size, size, device=device)
+    if channels_last:
+        model = model.to(memory_format=torch.channels_last)
+        x = x.contiguous(memory_format=torch.channels_last)
+    with torch.no_grad():
+        h = model.frozen_prefix(x)  # = x when nothing is frozen
+    params = [p for p in model.parameters() if p.requires_grad]
+
+    def step():
+        if backward:
+            for p in params:
+                p.grad = None
+            model.trainable_rest(h).square().mean().backward()
+        else:
+            with torch.no_grad():
+                model.trainable_rest(h)
+
+    for _ in range(warmup):
+        step()
+    _sync(device)
+    n, t0 = 0, time.perf_counter()
+    while n < min_iters or time.perf_counter() - t0 < min_time:
+        step()
+        n += 1
+    _sync(device)
+    return n * batch / (time.perf_counter() - t0)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--threads", type=int, default=2, help="torch CPU threads (default 2)")
+    ap.add_argument("--batch", type=int, default=64)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[64, 96, 128])
+    ap.add_argument("--freezes", type=int, nargs="+", default=[0, 9, 17, 18])
+    ap.add_argument("--pool-size", type=int, default=1)
+    ap.add_argument("--channels-last", action="store_true")
+    ap.add_argument("--warmup", type=int, default=1)
+    ap.add_argument("--min-iters", type=int, default=2)
+    ap.add_argument("--min-time", type=float, default=1.5, help="seconds measured per cell, at least")
+    ap.add_argument("--rounds", type=int, default=2, help="interleaved rounds; the best is reported")
+    args = ap.parse_args(argv)
+
+    torch.set_num_threads(args.threads)
+    device = torch.device(args.device)
+    where = torch.cuda.get_device_name(device) if device.type == "cuda" else f"CPU, {args.threads} threads"
+    layout = "channels_last" if args.channels_last else "NCHW"
+    print(f"# EfficientNet-Lite0 vs small CNN, img/s, batch {args.batch}, fp32 {layout} ({where}, "
+          f"torch {torch.__version__}, best of {args.rounds}, load avg {_load()})")
+    kw = dict(batch=args.batch, channels_last=args.channels_last, device=device, warmup=args.warmup,
+              min_iters=args.min_iters, min_time=args.min_time)
+    rows = [("cnn", 64, 0, lambda: CNNEncoder(state_dim=3))]
+    rows += [(f"lite0 freeze={f}", s, f, lambda f=f: EfficientNetLiteEncoder(
+        state_dim=3, freeze=f, pretrained=False, pool_size=args.pool_size)) for s in args.sizes for f in args.freezes]
+    best = {r[0:2]: [0.0, 0.0] for r in rows}
+    for _ in range(args.rounds):
+        for name, size, _f, factory in rows:
+            for j, backward in enumerate((False, True)):
+                ips = bench_cell(factory(), size, backward=backward, **kw)
+                best[(name, size)][j] = max(best[(name, size)][j], ips)
+    ref = best[("cnn", 64)]
+    print(f"| {'model':<16} | {'px':>3} | {'fwd img/s':>9} | {'x cnn':>7} | {'fwd+bwd img/s':>13} | {'x cnn':>7} |")
+    print(f"|{'-' * 18}|{'-' * 5}|{'-' * 11}|{'-' * 9}|{'-' * 15}|{'-' * 9}|")
+    for name, size, _f, _ in rows:
+        fwd, bwd = best[(name, size)]
+        print(f"| {name:<16} | {size:>3} | {fwd:>9.0f} | {fwd / ref[0]:>7.3f} | {bwd:>13.0f} | {bwd / ref[1]:>7.3f} |")
+    print(f"# load avg at the end: {_load()}")
+
+
+if __name__ == "__main__":
+    main()
