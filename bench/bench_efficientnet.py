@@ -7,7 +7,9 @@ the head conv frozen; 18 = only the MLP head trains), images/s of
 * ``fwd+bwd`` - forward, one scalar loss, backward, as a training step.
 
 With ``freeze > 0`` only the trainable part is timed, ``trainable_rest`` on the frozen prefix's outputs computed
-once beforehand - what training costs per step with the frozen-prefix cache (srl/feature_cache.py). The small
+once beforehand - what training costs per step with the frozen-prefix cache (srl/feature_cache.py); ``uncached``
+is the training step without the cache (the frozen prefix under ``no_grad``, then the rest's fwd+bwd), so
+``fwd+bwd / uncached`` is the cache's speed-up at that depth. The small
 CNN (srl.models.CNNEncoder, freeze 0) at 64 px is measured in the same run; "x cnn" is the cell's img/s over the
 CNN's img/s of the same column. Each cell is the best of ``--rounds`` (interleaved, each at least ``--min-time``
 s after ``--warmup`` steps). fp32; ``--channels-last`` for the channels_last memory format.
@@ -39,8 +41,9 @@ def _load() -> str:
     return f"{os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else "?"
 
 
-def bench_cell(model, size, batch, backward, channels_last, device, warmup, min_iters, min_time) -> float:
-    """img/s of ``model.trainable_rest`` on its frozen prefix's output (the whole forward when freeze=0)."""
+def bench_cell(model, size, batch, mode, channels_last, device, warmup, min_iters, min_time) -> float:
+    """img/s of ``model.trainable_rest`` on its frozen prefix's output (the whole forward when freeze=0);
+    ``mode``: "fwd" (no autograd), "train" (fwd+bwd), "uncached" (the prefix each step, then fwd+bwd)."""
     torch.manual_seed(0)
     model = model.to(device).train()
     x = torch.randn(batch, 3, size, size, device=device)
@@ -52,13 +55,18 @@ def bench_cell(model, size, batch, backward, channels_last, device, warmup, min_
     params = [p for p in model.parameters() if p.requires_grad]
 
     def step():
-        if backward:
-            for p in params:
-                p.grad = None
-            model.trainable_rest(h).square().mean().backward()
-        else:
+        if mode == "fwd":
             with torch.no_grad():
                 model.trainable_rest(h)
+            return
+        for p in params:
+            p.grad = None
+        if mode == "uncached":
+            with torch.no_grad():
+                hh = model.frozen_prefix(x)
+            model.trainable_rest(hh).square().mean().backward()
+        else:
+            model.trainable_rest(h).square().mean().backward()
 
     for _ in range(warmup):
         step()
@@ -97,18 +105,23 @@ def main(argv=None) -> None:
     rows = [("cnn", 64, 0, lambda: CNNEncoder(state_dim=3))]
     rows += [(f"lite0 freeze={f}", s, f, lambda f=f: EfficientNetLiteEncoder(
         state_dim=3, freeze=f, pretrained=False, pool_size=args.pool_size)) for s in args.sizes for f in args.freezes]
-    best = {r[0:2]: [0.0, 0.0] for r in rows}
+    best = {r[0:2]: [0.0, 0.0, 0.0] for r in rows}
     for _ in range(args.rounds):
-        for name, size, _f, factory in rows:
-            for j, backward in enumerate((False, True)):
-                ips = bench_cell(factory(), size, backward=backward, **kw)
+        for name, size, f, factory in rows:
+            for j, mode in enumerate(("fwd", "train", "uncached")):
+                if mode == "uncached" and f == 0:
+                    continue
+                ips = bench_cell(factory(), size, mode=mode, **kw)
                 best[(name, size)][j] = max(best[(name, size)][j], ips)
     ref = best[("cnn", 64)]
-    print(f"| {'model':<16} | {'px':>3} | {'fwd img/s':>9} | {'x cnn':>7} | {'fwd+bwd img/s':>13} | {'x cnn':>7} |")
-    print(f"|{'-' * 18}|{'-' * 5}|{'-' * 11}|{'-' * 9}|{'-' * 15}|{'-' * 9}|")
-    for name, size, _f, _ in rows:
-        fwd, bwd = best[(name, size)]
-        print(f"| {name:<16} | {size:>3} | {fwd:>9.0f} | {fwd / ref[0]:>7.3f} | {bwd:>13.0f} | {bwd / ref[1]:>7.3f} |")
+    print(f"| {'model':<16} | {'px':>3} | {'fwd img/s':>9} | {'x cnn':>7} | {'fwd+bwd img/s':>13} | {'x cnn':>7} "
+          f"| {'uncached img/s':>14} | {'cache gain':>10} |")
+    print(f"|{'-' * 18}|{'-' * 5}|{'-' * 11}|{'-' * 9}|{'-' * 15}|{'-' * 9}|{'-' * 16}|{'-' * 12}|")
+    for name, size, f, _ in rows:
+        fwd, bwd, unc = best[(name, size)]
+        extra = f"| {unc:>14.0f} | {bwd / unc:>9.2f}x |" if f else f"| {'-':>14} | {'-':>10} |"
+        print(f"| {name:<16} | {size:>3} | {fwd:>9.0f} | {fwd / ref[0]:>7.3f} | {bwd:>13.0f} | {bwd / ref[1]:>7.3f} "
+              + extra)
     print(f"# load avg at the end: {_load()}")
 
 

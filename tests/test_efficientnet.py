@@ -224,3 +224,12 @@ def test_cached_training_equals_uncached(synthetic_dir, capsys):
     init = EfficientNetLiteEncoder(state_dim=2, freeze=9, pretrained=False, hidden=32, pool_size=2).state_dict()
     assert not torch.allclose(init["backbone.17.conv.weight"], out["on"]["backbone.17.conv.weight"])
     assert torch.equal(init["backbone.8.depthwise_conv.weight"], out["on"]["backbone.8.depthwise_conv.weight"])
+
+
+def test_bench_smoke(capsys):
+    from bench import bench_efficientnet
+
+    bench_efficientnet.main(["--sizes", "32", "--freezes", "0", "17", "--batch", "2", "--min-time", "0",
+                             "--min-iters", "1", "--warmup", "0", "--rounds", "1"])
+    out = capsys.readouterr().out
+    assert "| lite0 freeze=17 |  32 |" in out and "cache gain" in out and "load avg at the end" in out
