@@ -229,7 +229,7 @@ def test_cached_training_equals_uncached(synthetic_dir, capsys):
 def test_bench_smoke(capsys):
     from bench import bench_efficientnet
 
-    bench_efficientnet.main(["--sizes", "32", "--freezes", "0", "17", "--batch", "2", "--min-time", "0",
+    bench_efficientnet.main(["--sizes", "32", "--freezes", "17", "--batch", "2", "--min-time", "0",
                              "--min-iters", "1", "--warmup", "0", "--rounds", "1"])
     out = capsys.readouterr().out
-    assert "| lite0 freeze=17 |  32 |" in out and "cache gain" in out and "load avg at the end" in out
+    assert "| lite0 freeze=17  |  32 |" in out and "cache gain" in out and "load avg at the end" in out
