@@ -12,7 +12,8 @@ is the training step without the cache (the frozen prefix under ``no_grad``, the
 ``fwd+bwd / uncached`` is the cache's speed-up at that depth. The small
 CNN (srl.models.CNNEncoder, freeze 0) at 64 px is measured in the same run; "x cnn" is the cell's img/s over the
 CNN's img/s of the same column. Each cell is the best of ``--rounds`` (interleaved, each at least ``--min-time``
-s after ``--warmup`` steps). fp32; ``--channels-last`` for the channels_last memory format.
+s after ``--warmup`` steps). fp32, or bf16 autocast with ``--bf16`` (what ``precision: auto`` picks where bf16 is
+native); ``--channels-last`` for the channels_last memory format.
 
     PYTHONPATH=. .venv/bin/python bench/bench_efficientnet.py                    # CPU, 2 threads
     PYTHONPATH=. .venv/bin/python bench/bench_efficientnet.py --sizes 64 --freezes 0 --channels-last
@@ -41,7 +42,7 @@ def _load() -> str:
     return f"{os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else "?"
 
 
-def bench_cell(model, size, batch, mode, channels_last, device, warmup, min_iters, min_time) -> float:
+def bench_cell(model, size, batch, mode, channels_last, bf16, device, warmup, min_iters, min_time) -> float:
     """img/s of ``model.trainable_rest`` on its frozen prefix's output (the whole forward when freeze=0);
     ``mode``: "fwd" (no autograd), "train" (fwd+bwd), "uncached" (the prefix each step, then fwd+bwd)."""
     torch.manual_seed(0)
@@ -50,23 +51,26 @@ def bench_cell(model, size, batch, mode, channels_last, device, warmup, min_iter
     if channels_last:
         model = model.to(memory_format=torch.channels_last)
         x = x.contiguous(memory_format=torch.channels_last)
-    with torch.no_grad():
+    autocast = lambda: torch.autocast(device.type, dtype=torch.bfloat16, enabled=bf16)  # noqa: E731
+    with torch.no_grad(), autocast():
         h = model.frozen_prefix(x)  # = x when nothing is frozen
     params = [p for p in model.parameters() if p.requires_grad]
 
     def step():
         if mode == "fwd":
-            with torch.no_grad():
+            with torch.no_grad(), autocast():
                 model.trainable_rest(h)
             return
         for p in params:
             p.grad = None
-        if mode == "uncached":
-            with torch.no_grad():
-                hh = model.frozen_prefix(x)
-            model.trainable_rest(hh).square().mean().backward()
-        else:
-            model.trainable_rest(h).square().mean().backward()
+        with autocast():
+            if mode == "uncached":
+                with torch.no_grad():
+                    hh = model.frozen_prefix(x)
+            else:
+                hh = h
+            loss = model.trainable_rest(hh).float().square().mean()
+        loss.backward()
 
     for _ in range(warmup):
         step()
@@ -88,6 +92,7 @@ def main(argv=None) -> None:
     ap.add_argument("--freezes", type=int, nargs="+", default=[0, 9, 17, 18])
     ap.add_argument("--pool-size", type=int, default=1)
     ap.add_argument("--channels-last", action="store_true")
+    ap.add_argument("--bf16", action="store_true", help="bf16 autocast (default fp32)")
     ap.add_argument("--warmup", type=int, default=1)
     ap.add_argument("--min-iters", type=int, default=2)
     ap.add_argument("--min-time", type=float, default=1.5, help="seconds measured per cell, at least")
@@ -97,10 +102,10 @@ def main(argv=None) -> None:
     torch.set_num_threads(args.threads)
     device = torch.device(args.device)
     where = torch.cuda.get_device_name(device) if device.type == "cuda" else f"CPU, {args.threads} threads"
-    layout = "channels_last" if args.channels_last else "NCHW"
-    print(f"# EfficientNet-Lite0 vs small CNN, img/s, batch {args.batch}, fp32 {layout} ({where}, "
+    layout = ("bf16 autocast" if args.bf16 else "fp32") + (" channels_last" if args.channels_last else " NCHW")
+    print(f"# EfficientNet-Lite0 vs small CNN, img/s, batch {args.batch}, {layout} ({where}, "
           f"torch {torch.__version__}, best of {args.rounds}, load avg {_load()})")
-    kw = dict(batch=args.batch, channels_last=args.channels_last, device=device, warmup=args.warmup,
+    kw = dict(batch=args.batch, channels_last=args.channels_last, bf16=args.bf16, device=device, warmup=args.warmup,
               min_iters=args.min_iters, min_time=args.min_time)
     rows = [("cnn", 64, 0, lambda: CNNEncoder(state_dim=3))]
     rows += [(f"lite0 freeze={f}", s, f, lambda f=f: EfficientNetLiteEncoder(
