@@ -346,12 +346,13 @@ class EfficientNetLiteEncoder(_FreezableEncoder):
             raise ValueError(f"pool_size must be an integer >= 1, got {pool_size!r}")
         self.pool_size = pool_size
         self.backbone = lite0_trunk(input_norm)
-        if isinstance(pretrained, str) and pretrained.strip().lower() in ("", "false", "none", "null"):
+        if pretrained is None or (isinstance(pretrained, str)
+                                  and pretrained.strip().lower() in ("", "false", "none", "null")):
             pretrained = False
-        self.pretrained = pretrained if isinstance(pretrained, bool) or pretrained is None else str(pretrained)
+        self.pretrained = pretrained if isinstance(pretrained, bool) else str(pretrained)
         if pretrained is True:
             _load_trunk(self.backbone, lite0_imagenet_state_dict(), f"{WEIGHTS_DIST} ({Path(WEIGHTS_FILE).name})")
-        elif pretrained is not False and pretrained is not None:
+        elif pretrained is not False:
             _load_trunk(self.backbone, load_lite0_state_dict(pretrained), repr(str(pretrained)))
         self.pool = nn.AdaptiveAvgPool2d(pool_size)
         self.head = _mlp_head(HEAD_CHANNELS * pool_size * pool_size, hidden, self.state_dim)
