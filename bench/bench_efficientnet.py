@@ -19,6 +19,8 @@ native); ``--channels-last`` for the channels_last memory format.
     PYTHONPATH=. .venv/bin/python bench/bench_efficientnet.py --sizes 64 --freezes 0 --channels-last
 
 The numbers depend on how loaded the machine is (the load average is printed): compare ratios within one run.
+On a shared, loaded machine ``--threads 1 --clock cpu`` measures images per CPU-second of this process instead of
+wall time, which other processes disturb much less.
 """
 
 from __future__ import annotations
@@ -42,7 +44,8 @@ def _load() -> str:
     return f"{os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else "?"
 
 
-def bench_cell(model, size, batch, mode, channels_last, bf16, device, warmup, min_iters, min_time) -> float:
+def bench_cell(model, size, batch, mode, channels_last, bf16, device, warmup, min_iters, min_time,
+               clock=time.perf_counter) -> float:
     """img/s of ``model.trainable_rest`` on its frozen prefix's output (the whole forward when freeze=0);
     ``mode``: "fwd" (no autograd), "train" (fwd+bwd), "uncached" (the prefix each step, then fwd+bwd)."""
     torch.manual_seed(0)
@@ -75,12 +78,12 @@ def bench_cell(model, size, batch, mode, channels_last, bf16, device, warmup, mi
     for _ in range(warmup):
         step()
     _sync(device)
-    n, t0 = 0, time.perf_counter()
-    while n < min_iters or time.perf_counter() - t0 < min_time:
+    n, t0 = 0, clock()
+    while n < min_iters or clock() - t0 < min_time:
         step()
         n += 1
     _sync(device)
-    return n * batch / (time.perf_counter() - t0)
+    return n * batch / (clock() - t0)
 
 
 def main(argv=None) -> None:
@@ -93,6 +96,8 @@ def main(argv=None) -> None:
     ap.add_argument("--pool-size", type=int, default=1)
     ap.add_argument("--channels-last", action="store_true")
     ap.add_argument("--bf16", action="store_true", help="bf16 autocast (default fp32)")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="wall time, or this process's CPU time (use with --threads 1 on a loaded machine)")
     ap.add_argument("--warmup", type=int, default=1)
     ap.add_argument("--min-iters", type=int, default=2)
     ap.add_argument("--min-time", type=float, default=1.5, help="seconds measured per cell, at least")
@@ -103,9 +108,12 @@ def main(argv=None) -> None:
     device = torch.device(args.device)
     where = torch.cuda.get_device_name(device) if device.type == "cuda" else f"CPU, {args.threads} threads"
     layout = ("bf16 autocast" if args.bf16 else "fp32") + (" channels_last" if args.channels_last else " NCHW")
-    print(f"# EfficientNet-Lite0 vs small CNN, img/s, batch {args.batch}, {layout} ({where}, "
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
+    unit = "img per CPU-s" if args.clock == "cpu" else "img/s"
+    print(f"# EfficientNet-Lite0 vs small CNN, {unit}, batch {args.batch}, {layout} ({where}, "
           f"torch {torch.__version__}, best of {args.rounds}, load avg {_load()})")
-    kw = dict(batch=args.batch, channels_last=args.channels_last, bf16=args.bf16, device=device, warmup=args.warmup,
+    kw = dict(batch=args.batch, channels_last=args.channels_last, bf16=args.bf16, device=device, clock=clock,
+              warmup=args.warmup,
               min_iters=args.min_iters, min_time=args.min_time)
     rows = [("cnn", 64, 0, lambda: CNNEncoder(state_dim=3))]
     rows += [(f"lite0 freeze={f}", s, f, lambda f=f: EfficientNetLiteEncoder(
