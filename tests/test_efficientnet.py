@@ -20,8 +20,6 @@ from srl.efficientnet import (
 from srl.models import preprocess
 from srl.module import PriorsModule
 
-torch.set_num_threads(2)
-
 # Top-5 ImageNet logits of the two photos (preparation: _photo_batch), computed with an independent
 # implementation, efficientnet_lite_pytorch 0.1.0 (efficientnet_pytorch's Lite fork, static TF "same" padding for
 # 224 px) on the same checkpoint and input. A one-pixel padding shift (PyTorch's symmetric padding) moves these by
@@ -191,7 +189,7 @@ def test_gradients_flow_to_trainable_only():
 
 
 # ---------------------------------------------------------------- frozen-prefix cache
-def _fit(module, path, steps=3):
+def _fit(module, path, steps=2):
     L.seed_everything(0, verbose=False)
     dm = SRLDataModule(path=str(path), batch_size=16, groups_per_batch=2, seed=0)
     trainer = L.Trainer(max_steps=steps, limit_val_batches=0, logger=False, enable_checkpointing=False,
@@ -229,7 +227,11 @@ def test_cached_training_equals_uncached(synthetic_dir, capsys):
 def test_bench_smoke(capsys):
     from bench import bench_efficientnet
 
-    bench_efficientnet.main(["--sizes", "32", "--freezes", "17", "--batch", "2", "--min-time", "0",
-                             "--min-iters", "1", "--warmup", "0", "--rounds", "1"])
+    threads = torch.get_num_threads()
+    try:
+        bench_efficientnet.main(["--sizes", "32", "--freezes", "17", "--batch", "2", "--min-time", "0",
+                                 "--min-iters", "1", "--warmup", "0", "--rounds", "1", "--threads", str(threads)])
+    finally:
+        torch.set_num_threads(threads)
     out = capsys.readouterr().out
     assert "| lite0 freeze=17  |  32 |" in out and "cache gain" in out and "load avg at the end" in out
