@@ -6,14 +6,16 @@ which calls :func:`evaluate_module` at its end.  Writes into the run folder:
 - ``metrics.json``: ``{"val": {...}, "train": {...}, "all": {...}}`` with knn_mse, knn_mse_floor,
   knn_mse_ratio, nieqa_local/global, gt_corr_mean, seq_cluster_{learned,gt,ratio}, (val) linear_probe_r2
   and (val, train), per reference point of the dataset (``reference_points``), reference_offset_<name> and
-  its ground-truth floor reference_offset_<name>_gt (:mod:`srl.diagnostics`).
+  its ground-truth floor reference_offset_<name>_gt (:mod:`srl.reference_offset`).
   ``val``: the held-out sequences (our main figure); ``train``: the training sequences, what the paper's
   KNN-MSE script scored (the split the paper's values are compared with); ``all``: every frame;
 - ``states.npz``: the learned state of every frame (``states``) with ``episode``, ``state`` (ground truth)
   and ``reward``;
 - ``plots/state_space_val.png``, ``plots/state_space_all.png`` (paper Fig. 3-5),
   ``plots/neighbours.png`` (paper Fig. 6: validation queries and their nearest neighbours in learned space),
-  and for the autoencoder ``plots/reconstructions.png`` (validation frames and their reconstructions).
+  and for the autoencoder ``plots/reconstructions.png`` (validation frames and their reconstructions);
+- ``viewer.html`` (``viewer=True``; ``callbacks.viewer=false`` turns it off for a training run, ``--no-viewer`` for
+  ``srl-evaluate``): the interactive state-space viewer of all frames (:mod:`srl.viewer`), one self-contained file.
 """
 
 from __future__ import annotations
@@ -23,12 +25,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from srl.dashboard import log_figure
-from srl.diagnostics import reference_offset
+from srl.backbones import IMAGENET_MEAN, IMAGENET_STD
+from srl.loggers import log_figure
 from srl.metrics import all_metrics, knn_indices
-from srl.models import IMAGENET_MEAN, IMAGENET_STD
 from srl.pairs import at_reference
 from srl.plots import neighbour_grid_figure, reconstruction_figure, state_space_figure
+from srl.reference_offset import reference_offset
+from srl.viewer import write_viewer
 
 NIEQA_MAX_DIM = 16
 
@@ -53,7 +56,7 @@ def encode_frames(module, dm, which: str = "all") -> np.ndarray:
 
 
 def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bool = True,
-                    figures: bool = True, title: str = "", loggers=()) -> dict:
+                    figures: bool = True, title: str = "", loggers=(), viewer: bool = True) -> dict:
     """Metrics + figures for ``states`` (one row per frame of ``dm``'s dataset, in order).
 
     NIEQA is skipped for states of more than ``NIEQA_MAX_DIM`` dimensions (the raw-pixel baseline): ASIM
@@ -73,7 +76,8 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
         "reference_points": reference_points(dm),
         "k": k, "num_frames": {"all": int(len(gt)), "val": int(len(va)), "train": int(len(tr))},
     }
-    for name, ref in metrics["reference_points"].items():  # srl.diagnostics: what the states do to a sequence offset
+    # srl.reference_offset: what the states do to a sequence offset
+    for name, ref in metrics["reference_points"].items():
         at = at_reference(torch.from_numpy(gt), torch.tensor(ref["point"]), torch.tensor(ref["tolerance"])).numpy()
         for split, idx in (("val", va), ("train", tr)):
             metrics[split][f"reference_offset_{name}"] = reference_offset(states[idx], ep[idx], at[idx])["ratio"]
@@ -95,6 +99,11 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
                                                    title=f"{title} nearest neighbours in learned space")
         for key, path in figs.items():  # every figure drawn here, to TensorBoard and W&B
             log_figure(loggers, f"eval/{key}", path)
+    if figures and viewer:
+        write_viewer(out_dir / "viewer.html", states, gt, reward, ep, dm.data.frames, step=a.get("step"),
+                     val_mask=np.isin(np.arange(len(gt)), va), k=k,
+                     title=f"{dm.meta.get('name', 'dataset')}: {title or 'learned states'}",
+                     gt_names=dm.meta.get("state_names"))
     flat = {f"eval/{split}/{k_}": v for split in ("val", "train", "all") for k_, v in metrics[split].items()
             if isinstance(v, (int, float)) and np.isfinite(v)}
     for logger in loggers:  # TensorBoard: with the config as hyper-parameters (HParams view)
@@ -106,11 +115,12 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
 
 
 def evaluate_module(module, dm, out_dir: Path, k: int = 5, nieqa: bool = True, figures: bool = True,
-                    loggers=()) -> dict:
+                    loggers=(), viewer: bool = True) -> dict:
     """``module=None`` evaluates the ground truth itself (the floor row)."""
     states = dm.arrays["state"].astype(np.float32) if module is None else encode_frames(module, dm)
     title = "ground truth" if module is None else getattr(module, "method", None) or type(module).__name__
-    metrics = evaluate_states(states, dm, out_dir, k=k, nieqa=nieqa, figures=figures, title=title, loggers=loggers)
+    metrics = evaluate_states(states, dm, out_dir, k=k, nieqa=nieqa, figures=figures, title=title, loggers=loggers,
+                              viewer=viewer)
     if figures and hasattr(module, "dae"):  # the autoencoder: does it reconstruct the robot?
         path = reconstructions(module, dm, Path(out_dir) / "plots" / "reconstructions.png")
         for logger in loggers:
@@ -129,7 +139,7 @@ def reconstruct(module, frames_uint8: torch.Tensor) -> np.ndarray:
 
 
 def to_image(x: torch.Tensor, mode: str = "simple") -> np.ndarray:
-    """The inverse of :func:`srl.models.preprocess`: normalised (n, 3, H, W) -> (n, H, W, 3) in [0, 1] units."""
+    """The inverse of :func:`srl.backbones.preprocess`: normalised (n, 3, H, W) -> (n, H, W, 3) in [0, 1] units."""
     if mode == "imagenet":
         x = x * torch.tensor(IMAGENET_STD).view(3, 1, 1) + torch.tensor(IMAGENET_MEAN).view(3, 1, 1)
     else:
@@ -161,7 +171,7 @@ def load_run(target: Path):
     from omegaconf import OmegaConf
 
     from srl.errors import CheckpointError, check_checkpoint
-    from srl.module import MODULES
+    from srl.methods import METHODS
 
     run_dir = target.parent.parent if target.is_file() else target
     cfg_file = run_dir / ".hydra" / "config.yaml"
@@ -175,14 +185,16 @@ def load_run(target: Path):
         first = "best-*.ckpt" if cfg.callbacks.get("evaluate", "last") == "best" else "last.ckpt"
         cands = sorted(ckdir.glob(first)) or sorted(ckdir.glob("*.ckpt"))
         ckpt = cands[-1] if cands else None
-    module = None
-    if cfg.method.name not in ("ground_truth", "pixels", "pca"):  # pixels/pca: srl-evaluate rebuilds them
+    module, spec = None, METHODS.get(cfg.method.name)
+    if spec is None:
+        raise CheckpointError(f"{cfg_file}: unknown method.name {cfg.method.name!r}; known: {', '.join(METHODS)}")
+    if spec.module is not None and not spec.refit:  # refit (pixels, pca): srl-evaluate rebuilds them
         if ckpt is None:
-            if cfg.method.name != "untrained":
+            if spec.trains:  # a method with no training (untrained) keeps no checkpoint
                 raise CheckpointError(f"{run_dir}/checkpoints: no checkpoint to evaluate")
         else:
             check_checkpoint(ckpt)
-            module = MODULES[cfg.method.name].load_from_checkpoint(ckpt, map_location="cpu")
+            module = spec.module.load_from_checkpoint(ckpt, map_location="cpu")
     return cfg, run_dir, module
 
 

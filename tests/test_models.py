@@ -1,4 +1,4 @@
-"""Tests for srl/models.py (fast: small inputs, 1-2 threads)."""
+"""Tests for srl/backbones/ (fast: small inputs, 1-2 threads)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import torch
 from torch import nn
 
 from srl.autoencoder import ConvDecoder, DenoisingAutoencoder
-from srl.models import (
+from srl.backbones import (
     IMAGENET_MEAN,
     IMAGENET_STD,
     RESNET_CHILDREN,
