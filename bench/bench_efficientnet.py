@@ -1,4 +1,4 @@
-"""Throughput of the EfficientNet-Lite0 encoder (srl/efficientnet.py) against the small CNN, per freeze depth.
+"""Throughput of the EfficientNet-Lite0 encoder (srl/backbones/efficientnet.py) against the small CNN, per freeze depth.
 
 For each image size and ``freeze`` (0 = the whole network trains; 9 = stem + blocks 1-8 frozen; 17 = all but
 the head conv frozen; 18 = only the MLP head trains), images/s of
@@ -10,7 +10,7 @@ With ``freeze > 0`` only the trainable part is timed, ``trainable_rest`` on the 
 once beforehand - what training costs per step with the frozen-prefix cache (srl/feature_cache.py); ``uncached``
 is the training step without the cache (the frozen prefix under ``no_grad``, then the rest's fwd+bwd), so
 ``fwd+bwd / uncached`` is the cache's speed-up at that depth. The small
-CNN (srl.models.CNNEncoder, freeze 0) at 64 px is measured in the same run; "x cnn" is the cell's img/s over the
+CNN (srl.backbones.CNNEncoder, freeze 0) at 64 px is measured in the same run; "x cnn" is the cell's img/s over the
 CNN's img/s of the same column. Each cell is the best of ``--rounds`` (interleaved, each at least ``--min-time``
 s after ``--warmup`` steps). fp32, or bf16 autocast with ``--bf16`` (what ``precision: auto`` picks where bf16 is
 native); ``--channels-last`` for the channels_last memory format.
@@ -31,8 +31,8 @@ import time
 
 import torch
 
-from srl.efficientnet import EfficientNetLiteEncoder
-from srl.models import CNNEncoder
+from srl.backbones import CNNEncoder
+from srl.backbones.efficientnet import EfficientNetLiteEncoder
 
 
 def _sync(device: torch.device) -> None:

@@ -1,4 +1,5 @@
-"""Tests for srl/efficientnet.py: the ImageNet weights classify real photos, freezing, prefix/rest, the cache."""
+"""Tests for srl/backbones/efficientnet.py: the ImageNet weights classify real photos, freezing, prefix/rest, the
+cache, the registry entry."""
 
 from __future__ import annotations
 
@@ -8,17 +9,17 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-import srl.efficientnet as eff
-from srl.data import SRLDataModule
-from srl.efficientnet import (
+import srl.backbones.efficientnet as eff
+from srl.backbones import preprocess
+from srl.backbones.efficientnet import (
     CHILDREN,
     EfficientNetLiteEncoder,
     SameConv2d,
     lite0_classifier,
     lite0_weights_path,
 )
-from srl.models import preprocess
-from srl.module import PriorsModule
+from srl.data import SRLDataModule
+from srl.methods.priors import PriorsModule
 
 # Top-5 ImageNet logits of the two photos (preparation: _photo_batch), computed with an independent
 # implementation, efficientnet_lite_pytorch 0.1.0 (efficientnet_pytorch's Lite fork, static TF "same" padding for
@@ -198,16 +199,15 @@ def _fit(module, path, steps=2):
 
 
 def test_cached_training_equals_uncached(synthetic_dir, capsys):
-    """As tests/test_feature_cache.py for ResNet: same weights after a few Adam steps with and without the cache
-    (the encoder is put into the module directly until it is registered as a backbone name)."""
+    """As tests/test_feature_cache.py for ResNet: same weights after a few Adam steps with and without the cache,
+    the encoder built by the module from its registered name."""
     weights = {"temporal": 1.0, "proportionality": 1.0, "repeatability": 1.0, "causality": 1.0}
     out, calls = {}, {}
     for mode in ("off", "on"):
         torch.manual_seed(0)
-        m = PriorsModule(weights=weights, backbone="cnn", state_dim=2, channels_last=True, frozen_cache=mode)
-        torch.manual_seed(0)
-        m.encoder = EfficientNetLiteEncoder(state_dim=2, freeze=9, pretrained=False, hidden=32, pool_size=2)
-        m.encoder.to(memory_format=torch.channels_last)
+        m = PriorsModule(weights=weights, backbone="efficientnet_lite0", state_dim=2, channels_last=True,
+                         frozen_cache=mode, freeze=9, pretrained=False, hidden=32, normalize="imagenet",
+                         encoder_kwargs={"pool_size": 2})
         seen = []
         orig = m.encoder.frozen_prefix
         m.encoder.frozen_prefix = lambda x, orig=orig, seen=seen: (seen.append(len(x)), orig(x))[1]
@@ -235,3 +235,15 @@ def test_bench_smoke(capsys):
         torch.set_num_threads(threads)
     out = capsys.readouterr().out
     assert "| lite0 freeze=17  |  32 |" in out and "cache gain" in out and "load avg at the end" in out
+
+
+def test_registered_backbone():
+    from srl.backbones import BACKBONES, build_encoder
+    from srl.feature_cache import decide
+
+    spec = BACKBONES["efficientnet_lite0"]
+    assert spec.cls is EfficientNetLiteEncoder and spec.depth == 18 and spec.pretrained and spec.input_norm
+    enc = build_encoder("efficientnet_lite0", state_dim=2, freeze=9, pretrained=False, normalize="simple")
+    assert isinstance(enc, EfficientNetLiteEncoder)
+    assert decide(enc, "auto", 10, 1, 1024)[0] and not decide(build_encoder(
+        "efficientnet_lite0", freeze=8, pretrained=False), "auto", 10, 1, 1024)[0]

@@ -24,8 +24,10 @@ class Backbone:
 
     ``depth``: how many leading children ``backbone.freeze`` can freeze (0..depth); ``children``: what they are,
     in words, for the error of an out-of-range freeze; ``pretrained``: whether the class takes a ``pretrained``
-    argument (weights); ``auto_cache_min_freeze``: from which freeze depth ``backbone.frozen_cache=auto`` caches
-    the frozen prefix (None: never automatically).
+    argument (weights); ``input_norm``: whether it takes the input normalisation (``backbone.normalize``) as
+    ``input_norm`` (weights trained on another normalisation convert it in their stem);
+    ``auto_cache_min_freeze``: from which freeze depth ``backbone.frozen_cache=auto`` caches the frozen prefix
+    (None: never automatically).
     """
 
     name: str
@@ -33,13 +35,14 @@ class Backbone:
     depth: int
     children: str
     pretrained: bool = False
+    input_norm: bool = False
     auto_cache_min_freeze: int | None = None
 
 
 BACKBONES: dict[str, Backbone] = {}
 
 
-def register_backbone(name: str, *, depth: int, children: str, pretrained: bool = False,
+def register_backbone(name: str, *, depth: int, children: str, pretrained: bool = False, input_norm: bool = False,
                       auto_cache_min_freeze: int | None = None) -> Callable[[type], type]:
     """Class decorator: register the encoder class under ``name`` (``backbone.name``)."""
 
@@ -47,7 +50,8 @@ def register_backbone(name: str, *, depth: int, children: str, pretrained: bool 
         if name in BACKBONES and BACKBONES[name].cls is not cls:
             raise ValueError(f"backbone {name!r} is already registered ({BACKBONES[name].cls.__name__})")
         cls.auto_cache_min_freeze = auto_cache_min_freeze
-        BACKBONES[name] = Backbone(name, cls, int(depth), children, bool(pretrained), auto_cache_min_freeze)
+        BACKBONES[name] = Backbone(name, cls, int(depth), children, bool(pretrained), bool(input_norm),
+                                   auto_cache_min_freeze)
         return cls
 
     return add
@@ -59,13 +63,16 @@ def _no_weights(pretrained) -> bool:
 
 
 def build_encoder(name: str = "resnet18", state_dim: int = 3, freeze: int = 0,
-                  pretrained: bool | str | os.PathLike = False, **kw) -> nn.Module:
+                  pretrained: bool | str | os.PathLike = False, normalize: str | None = None, **kw) -> nn.Module:
     """The encoder registered as ``name``; extra keyword args go to its class (ResNet: ``hidden``; CNN:
-    ``channels``, ``hidden``, ``strides``, ``pool_size``)."""
+    ``channels``, ``hidden``, ``strides``, ``pool_size``; EfficientNet-Lite0: ``hidden``, ``pool_size``).
+    ``normalize``: the input normalisation (``preprocess``'s mode), given to the backbones that take it."""
     check_state_dim(state_dim)
     spec = BACKBONES.get(str(name))
     if spec is None:
         raise ValueError(f"unknown encoder backbone.name={name!r}; expected one of {', '.join(BACKBONES)}")
+    if spec.input_norm and normalize is not None:
+        kw["input_norm"] = normalize
     if spec.pretrained:
         kw["pretrained"] = pretrained
     elif not _no_weights(pretrained):

@@ -34,7 +34,7 @@ class EncoderModule(L.LightningModule):
         super().__init__()
         self.save_hyperparameters()
         self.encoder = build_encoder(backbone, state_dim=state_dim, freeze=freeze, pretrained=pretrained,
-                                     hidden=hidden, **(encoder_kwargs or {}))
+                                     normalize=normalize, hidden=hidden, **(encoder_kwargs or {}))
         if channels_last:
             self.encoder.to(memory_format=torch.channels_last)
         self.feature_cache: FrozenPrefixCache | None = None

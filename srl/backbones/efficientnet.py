@@ -2,7 +2,7 @@
 
 :class:`EfficientNetLiteEncoder`: EfficientNet-Lite0's convolutional trunk, average-pooled to ``pool_size x
 pool_size``, then FC ``hidden``, ReLU, FC ``state_dim`` - the same interface and freezing semantics as
-:class:`srl.models.ResNetEncoder` (``freeze``, ``frozen_prefix``/``trainable_rest`` for srl.feature_cache).
+:class:`srl.backbones.ResNetEncoder` (``freeze``, ``frozen_prefix``/``trainable_rest`` for srl.feature_cache).
 
 Lite0 is EfficientNet-B0 made for mobile inference: ReLU6 instead of swish, no squeeze-excitation, stem (32
 channels) and head (1280) not scaled. The trunk is 18 children, the units ``freeze`` counts (:data:`CHILDREN`):
@@ -57,15 +57,16 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from srl.models import (
+from srl.backbones.base import (
     IMAGENET_MEAN,
     IMAGENET_STD,
-    _check_freeze,
-    _check_state_dim,
-    _FreezableEncoder,
-    _freeze_modules,
-    _mlp_head,
+    FreezableEncoder,
+    check_freeze,
+    check_state_dim,
+    freeze_modules,
+    mlp_head,
 )
+from srl.backbones.registry import register_backbone
 
 __all__ = [
     "CHILDREN",
@@ -310,7 +311,10 @@ def lite0_classifier(pretrained: bool | str | os.PathLike = True, input_norm: st
 # ----------------------------------------------------------------------------------------------
 # encoder
 # ----------------------------------------------------------------------------------------------
-class EfficientNetLiteEncoder(_FreezableEncoder):
+# from stem + blocks 1-8 frozen (output stride 16) the cached prefix saves more than it costs (bench_efficientnet.py)
+@register_backbone("efficientnet_lite0", depth=len(CHILDREN), children="stem, block1..block16, head",
+                   pretrained=True, input_norm=True, auto_cache_min_freeze=9)
+class EfficientNetLiteEncoder(FreezableEncoder):
     """EfficientNet-Lite0 trunk -> average pool to ``pool_size x pool_size`` -> FC ``hidden`` -> ReLU -> FC.
 
     Args:
@@ -340,8 +344,8 @@ class EfficientNetLiteEncoder(_FreezableEncoder):
         input_norm: str = "imagenet",
     ) -> None:
         super().__init__()
-        self.state_dim = _check_state_dim(state_dim)
-        self.freeze = _check_freeze(freeze, len(CHILDREN), CHILDREN_DESCRIPTION)
+        self.state_dim = check_state_dim(state_dim)
+        self.freeze = check_freeze(freeze, len(CHILDREN), CHILDREN_DESCRIPTION)
         if isinstance(pool_size, bool) or not isinstance(pool_size, int) or pool_size < 1:
             raise ValueError(f"pool_size must be an integer >= 1, got {pool_size!r}")
         self.pool_size = pool_size
@@ -355,8 +359,8 @@ class EfficientNetLiteEncoder(_FreezableEncoder):
         elif pretrained is not False:
             _load_trunk(self.backbone, load_lite0_state_dict(pretrained), repr(str(pretrained)))
         self.pool = nn.AdaptiveAvgPool2d(pool_size)
-        self.head = _mlp_head(HEAD_CHANNELS * pool_size * pool_size, hidden, self.state_dim)
-        _freeze_modules(self._frozen_modules())
+        self.head = mlp_head(HEAD_CHANNELS * pool_size * pool_size, hidden, self.state_dim)
+        freeze_modules(self._frozen_modules())
         self.train(self.training)
 
     def _frozen_modules(self) -> list[nn.Module]:
