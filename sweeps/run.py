@@ -8,10 +8,10 @@ yaml file of the same shape. A definition with ``kind: rl`` (rl_table2, rl_smoke
 ``sweeps.rl_run`` (its own options: see there). Options (``key=value``; anything else is passed to every job
 as a Hydra override):
 
-  profile=cpu|paper     per-profile overrides of the definition (default cpu)
+  profile=cpu|pretrained|paper  per-profile overrides of the definition (default cpu)
   seeds=0,1,2           default: the definition's seeds
   columns=a,b           a subset of the definition's columns (its order is kept)
-  jobs=N                parallel jobs of the local joblib launcher (default: 2 with profile=cpu, else 1)
+  jobs=N                parallel jobs of the local joblib launcher (default: 2 with profile=cpu or pretrained, else 1)
   gpus=N                local GPUs: jobs=N by default, each running job holds one GPU (trainer.devices=[i])
   launcher=joblib|slurm|local|basic   joblib (local processes, torch threads capped at cores // jobs), slurm
                         (conf/hydra/launcher/slurm.yaml through submitit), local (submitit's local executor,
@@ -373,7 +373,7 @@ def sweep(argv: list[str] | None = None) -> int:
         raise SweepError(f"runner must be job or srl-train, got {runner!r}")
     gpus = int_option(opts, "gpus", 0)
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    jobs = int_option(opts, "jobs") or gpus or (2 if profile == "cpu" else 1)
+    jobs = int_option(opts, "jobs") or gpus or (2 if profile in ("cpu", "pretrained") else 1)  # the CPU profiles
     if jobs < 1 or gpus < 0:
         raise SweepError(f"jobs={jobs} gpus={gpus}: jobs must be >= 1 and gpus >= 0")
     jobs = max(1, min(jobs, len(columns) * len(seeds)))

@@ -13,8 +13,10 @@ columns:                      # in the paper's order: our column (conf/experimen
   - {column: priors5_ref_random, paper: null}  # the paper's random reference location (its text, no number)
   - {column: pixels, paper: null}       # not in the paper (#8): raw image, 16 px (conf/method/pixels.yaml)
   - {column: pca, paper: null}          # not in the paper (#8): PCA of the training images (conf/method/pca.yaml)
+  - {column: pretrained_pca, paper: null}  # not in the paper (#18): frozen ImageNet Lite0 features + PCA
 seeds: [0, 1, 2, 3, 4]        # the reported seeds (docs/results); development seeds are 100 and up
 profiles:                     # overrides per profile (python -m sweeps.run table1 profile=<name>)
   cpu: [profile=cpu]
   paper: [profile=paper, trainer=gpu]
+  pretrained: [profile=pretrained]  # EfficientNet-Lite0 ImageNet (#18), CPU
 overrides: []                 # extra overrides for every job of this table

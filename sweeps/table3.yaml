@@ -14,8 +14,10 @@ columns:
   - {column: priors5_episode, paper: null}  # not in the paper (#8): 5 priors + the episode prior
   - {column: pixels, paper: null}       # not in the paper (#8): raw image, 16 px (conf/method/pixels.yaml)
   - {column: pca, paper: null}          # not in the paper (#8): PCA of the training images (conf/method/pca.yaml)
+  - {column: pretrained_pca, paper: null}  # not in the paper (#18): frozen ImageNet Lite0 features + PCA
 seeds: [0, 1, 2, 3, 4]        # the reported seeds (docs/results); development seeds are 100 and up
 profiles:
   cpu: [profile=cpu]
   paper: [profile=paper, trainer=gpu]
+  pretrained: [profile=pretrained]  # EfficientNet-Lite0 ImageNet (#18), CPU
 overrides: []

@@ -13,8 +13,10 @@ columns:
   - {column: priors5_episode, paper: null}  # not in the paper (#8): 5 priors + the episode prior
   - {column: pixels, paper: null}       # not in the paper (#8): raw image, 16 px (conf/method/pixels.yaml)
   - {column: pca, paper: null}          # not in the paper (#8): PCA of the training images (conf/method/pca.yaml)
+  - {column: pretrained_pca, paper: null}  # not in the paper (#18): frozen ImageNet Lite0 features + PCA
 seeds: [0, 1, 2, 3, 4]        # reported seeds; ~16 min a seed on 2 cores: run it in pieces (seeds=0,1,2, then 3,4) and `srl-collect A B`
 profiles:
   cpu: [profile=cpu]
   paper: [profile=paper, trainer=gpu]
+  pretrained: [profile=pretrained]  # EfficientNet-Lite0 ImageNet (#18), CPU
 overrides: []

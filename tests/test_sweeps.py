@@ -54,13 +54,13 @@ def _csv(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-@pytest.mark.parametrize("profile,partial", [("cpu", 1), ("paper", 3)])
+@pytest.mark.parametrize("profile,partial", [("cpu", 1), ("paper", 3), ("pretrained", 18)])
 def test_every_column_composes(profile, partial, tmp_path):
     for col in COLS:
         cfg = compose_train([f"experiment=cols/{col}", f"profile={profile}", "dataset=colorful75"], tmp_path)
         assert cfg.column == col
         freeze = {"ground_truth": cfg.backbone.freeze, "priors5_freeze0": 0, "pixels": cfg.backbone.freeze,
-                  "pca": cfg.backbone.freeze}.get(col, partial)
+                  "pca": cfg.backbone.freeze, "pretrained_pca": cfg.backbone.freeze}.get(col, partial)
         assert cfg.backbone.freeze == freeze, col
         assert cfg.method.name == ("priors" if col.startswith("priors") else col)
         if col.startswith("priors"):
@@ -75,13 +75,14 @@ def test_definitions_name_paper_methods_and_columns():
     for name in TABLES:
         d = yaml.safe_load((ROOT / "sweeps" / f"{name}.yaml").read_text())
         assert d["seeds"] == {"smoke": [0]}.get(name, [0, 1, 2, 3, 4])  # the reported seeds
-        assert set(d["profiles"]) == {"cpu", "paper"} and "trainer=gpu" in d["profiles"]["paper"]
+        assert set(d["profiles"]) == ({"cpu", "paper"} if name == "smoke" else {"cpu", "paper", "pretrained"})
+        assert "trainer=gpu" in d["profiles"]["paper"]
         for c in d["columns"]:
             assert c["column"] in COLS
             assert c["paper"] is None or (d["table"], c["paper"]) in paper, (name, c)  # None: not in the paper
         if name != "smoke":  # every paper method of the table is a column; the new baselines on every table
             assert {m for t, m in paper if t == d["table"]} == {c["paper"] for c in d["columns"]} - {None}
-            assert {"pixels", "pca"} <= {c["column"] for c in d["columns"]}
+            assert {"pixels", "pca", "pretrained_pca"} <= {c["column"] for c in d["columns"]}
         if name == "table1":  # the paper's random reference location
             assert any("random" in c["column"] for c in d["columns"])
 

@@ -1,0 +1,47 @@
+"""method=pretrained_pca (#18): the frozen ImageNet features of EfficientNet-Lite0 reduced by PCA, fitted on the
+training frames only, evaluated like any representation; its config errors are one line."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from hydra_utils import compose_train
+
+from srl.config import ConfigError, check_config
+from srl.pretrained_features import PretrainedPCA
+from srl.training import run
+
+
+def test_features_are_the_frozen_imagenet_trunk_and_pca_uses_training_frames_only():
+    g = np.random.default_rng(0)
+    frames = g.integers(0, 256, size=(12, 64, 64, 3), dtype=np.uint8)
+    rep = PretrainedPCA(state_dim=2, batch_size=5)
+    assert not any(p.requires_grad for p in rep.encoder.parameters()) and not rep.encoder.training
+    f = rep.features(frames)
+    assert f.shape == (12, 1280) and np.allclose(f, rep.features(frames[::-1])[::-1], atol=1e-5)
+    train = np.arange(8)
+    rep.fit(frames, train)
+    np.testing.assert_allclose(rep.pca.mean, f[train].mean(0), rtol=1e-4, atol=1e-5)
+    z = rep.encode(torch.from_numpy(frames)).numpy()
+    assert z.shape == (12, 2)
+    np.testing.assert_allclose(z[train].mean(0), 0.0, atol=1e-3)  # centred on the training frames' features
+    other = frames.copy()
+    other[8:] = 255 - other[8:]  # the validation frames do not move the fit
+    np.testing.assert_allclose(PretrainedPCA(state_dim=2).fit(other, train).pca.mean, rep.pca.mean, atol=1e-5)
+
+
+def test_a_run_evaluates_it(synthetic_dir, tmp_path):
+    metrics = run(compose_train(["experiment=cols/pretrained_pca", f"dataset.dir={synthetic_dir}", "state_dim=2",
+                                 "debug=fast", "callbacks.viewer=false"], tmp_path))
+    assert metrics["status"] == "ok" and metrics["config"]["evaluated"] == "none"
+    rep = metrics["config"]["representation"]
+    assert rep["method"] == "pretrained_pca" and rep["features"] == 1280 and len(rep["explained_variance"]) == 2
+    assert metrics["val"]["knn_mse_ratio"] > 0
+
+
+@pytest.mark.parametrize("override, key", [("method.backbone=cnn", "method.backbone"),
+                                           ("method.normalize=nope", "method.normalize")])
+def test_bad_config_names_its_key(override, key, tmp_path):
+    with pytest.raises(ConfigError, match=f"^{key}: "):
+        check_config(compose_train(["method=pretrained_pca", override], tmp_path))
