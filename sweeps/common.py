@@ -4,6 +4,7 @@ error and the selection of seeds and columns. Imports nothing heavy (no torch, H
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 SWEEPS = Path(__file__).resolve().parent
@@ -58,3 +59,16 @@ def rerun_option(opts: dict) -> str:
     if value not in ("none", "changed", "all"):
         raise SweepError(f"rerun={value}: expected none, changed or all")
     return value
+
+
+class Stopped(Exception):
+    """SIGTERM or SIGINT reached a sweep (``sweeps.run``, ``sweeps.rl_run``)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def raise_stopped(signum, _frame):
+    """Signal handler: turn SIGTERM / SIGINT into :class:`Stopped`."""
+    raise Stopped(signum)

@@ -57,7 +57,7 @@ from pathlib import Path
 
 import yaml
 
-from sweeps.common import CONF, ROOT, SweepError, rerun_option, select
+from sweeps.common import CONF, ROOT, Stopped, SweepError, raise_stopped, rerun_option, select
 from sweeps.folders import PID_FILE, find_jobs, write_pid_file
 from sweeps.status import eta_line
 
@@ -68,14 +68,6 @@ _children: dict[int, subprocess.Popen] = {}  # the running srl-rl jobs and stage
 _stopping = threading.Event()
 
 
-class Stopped(Exception):
-    def __init__(self, signum: int):
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-def _raise_stopped(signum, _frame):
-    raise Stopped(signum)
 
 
 def _stop_children(grace: float = STOP_GRACE_S) -> None:
@@ -307,7 +299,7 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
         col = next(c for c in columns if c["column"] == j["column"])
         j["overrides"] = job_overrides(d, col, j["seed"], total, None, extra)
     check_rerun([j for j in by_seed if not j["train"]], rerun)
-    handlers = {s: signal.signal(s, _raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
+    handlers = {s: signal.signal(s, raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
     _stopping.clear()
     try:
         return _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage1, manifest, write,

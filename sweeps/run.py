@@ -55,7 +55,7 @@ from pathlib import Path
 
 import yaml
 
-from sweeps.common import CONF, ROOT, SWEEPS, SweepError, int_option, rerun_option, select
+from sweeps.common import CONF, ROOT, SWEEPS, Stopped, SweepError, int_option, raise_stopped, rerun_option, select
 from sweeps.folders import PID_FILE, job_key, job_state, pid_alive, read_pid_file
 from sweeps.status import eta_line, status_lines
 
@@ -234,16 +234,6 @@ def compose_plain(overrides: list[str]) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ stopping
-class Stopped(Exception):
-    """SIGTERM or SIGINT reached sweeps.run."""
-
-    def __init__(self, signum: int):
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-def _raise_stopped(signum, _frame):
-    raise Stopped(signum)
 
 
 def _job_pids(sweep_dir: Path) -> list[int]:
@@ -457,7 +447,7 @@ def sweep(argv: list[str] | None = None) -> int:
 
     t0 = time.time()
     proc = None
-    handlers = {s: signal.signal(s, _raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
+    handlers = {s: signal.signal(s, raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
     stop = threading.Event()
     monitor = None
     rc = None

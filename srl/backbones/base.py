@@ -19,7 +19,7 @@ import torch
 from torch import Tensor, nn
 
 __all__ = ["IMAGENET_MEAN", "IMAGENET_STD", "FreezableEncoder", "check_freeze", "check_state_dim", "freeze_modules",
-           "mlp_head", "preprocess"]
+           "load_checked", "mlp_head", "preprocess"]
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
@@ -64,6 +64,23 @@ def mlp_head(in_features: int, hidden: int, state_dim: int) -> nn.Sequential:
     if hidden < 1:
         raise ValueError(f"hidden must be >= 1, got {hidden!r}")
     return nn.Sequential(nn.Linear(in_features, hidden), nn.ReLU(inplace=True), nn.Linear(hidden, state_dim))
+
+
+def load_checked(module: nn.Module, sd: dict[str, Tensor], source: str, what: str) -> None:
+    """``module.load_state_dict(sd, strict=True)`` with one error naming ``backbone.pretrained``, the ``source``
+    and the first missing / unexpected keys (``what``: the kind of state dict expected, for the message)."""
+    expected, got = set(module.state_dict().keys()), set(sd.keys())
+    missing, unexpected = sorted(expected - got), sorted(got - expected)
+    if missing or unexpected:
+        raise RuntimeError(
+            f"backbone.pretrained: {source} is not {what}: "
+            f"missing keys {missing[:10]}{' ...' if len(missing) > 10 else ''}, "
+            f"unexpected keys {unexpected[:10]}{' ...' if len(unexpected) > 10 else ''}"
+        )
+    try:
+        module.load_state_dict(sd, strict=True)
+    except RuntimeError as e:  # shape mismatches
+        raise RuntimeError(f"backbone.pretrained: cannot load {source}: {e}") from e
 
 
 class FreezableEncoder(nn.Module):

@@ -64,6 +64,7 @@ from srl.backbones.base import (
     check_freeze,
     check_state_dim,
     freeze_modules,
+    load_checked,
     mlp_head,
 )
 from srl.backbones.registry import register_backbone
@@ -279,19 +280,8 @@ def lite0_imagenet_state_dict() -> dict[str, Tensor]:
 
 
 def _load_trunk(trunk: nn.Sequential, sd: dict[str, Tensor], source: str) -> None:
-    sd = {k: v for k, v in sd.items() if not k.startswith("fc.")}
-    expected, got = set(trunk.state_dict().keys()), set(sd.keys())
-    missing, unexpected = sorted(expected - got), sorted(got - expected)
-    if missing or unexpected:
-        raise RuntimeError(
-            f"backbone.pretrained: {source} is not an EfficientNet-Lite0 state_dict: "
-            f"missing keys {missing[:10]}{' ...' if len(missing) > 10 else ''}, "
-            f"unexpected keys {unexpected[:10]}{' ...' if len(unexpected) > 10 else ''}"
-        )
-    try:
-        trunk.load_state_dict(sd, strict=True)
-    except RuntimeError as e:  # shape mismatches
-        raise RuntimeError(f"backbone.pretrained: cannot load {source}: {e}") from e
+    load_checked(trunk, {k: v for k, v in sd.items() if not k.startswith("fc.")}, source,
+                 "an EfficientNet-Lite0 state_dict")
 
 
 def lite0_classifier(pretrained: bool | str | os.PathLike = True, input_norm: str = "imagenet") -> nn.Sequential:

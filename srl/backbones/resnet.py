@@ -10,7 +10,14 @@ import os
 import torch
 from torch import Tensor, nn
 
-from srl.backbones.base import FreezableEncoder, check_freeze, check_state_dim, freeze_modules, mlp_head
+from srl.backbones.base import (
+    FreezableEncoder,
+    check_freeze,
+    check_state_dim,
+    freeze_modules,
+    load_checked,
+    mlp_head,
+)
 from srl.backbones.registry import register_backbone
 from srl.pretrained import load_resnet18_state_dict, resnet18_imagenet_state_dict
 
@@ -70,19 +77,7 @@ class ResNetEncoder(FreezableEncoder):
         self.train(self.training)
 
     def _load_backbone(self, sd: dict[str, Tensor], source: str) -> None:
-        expected = set(self.backbone.state_dict().keys())
-        got = set(sd.keys())
-        missing, unexpected = sorted(expected - got), sorted(got - expected)
-        if missing or unexpected:
-            raise RuntimeError(
-                f"backbone.pretrained: {source} is not a resnet18 state_dict: "
-                f"missing keys {missing[:10]}{' ...' if len(missing) > 10 else ''}, "
-                f"unexpected keys {unexpected[:10]}{' ...' if len(unexpected) > 10 else ''}"
-            )
-        try:
-            self.backbone.load_state_dict(sd, strict=True)
-        except RuntimeError as e:  # shape mismatches
-            raise RuntimeError(f"backbone.pretrained: cannot load {source}: {e}") from e
+        load_checked(self.backbone, sd, source, "a resnet18 state_dict")
 
     def _frozen_modules(self) -> list[nn.Module]:
         return [getattr(self.backbone, n) for n in RESNET_CHILDREN[: self.freeze]]
