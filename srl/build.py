@@ -141,6 +141,11 @@ def encoder_kwargs(cfg) -> dict:
 def build_module(cfg, dm: SRLDataModule) -> L.LightningModule | FixedRepresentation | None:
     """The method's system (:data:`srl.methods.METHODS`); None for a method with no model (the ground truth)."""
     spec = METHODS[cfg.method.name]
+    if spec.check_data is not None:
+        try:
+            spec.check_data(cfg, dm)
+        except ValueError as e:  # "<key>: <message>"
+            raise ConfigError(str(e)) from None
     return None if spec.build is None else spec.build(cfg, dm, encoder_kwargs(cfg))
 
 

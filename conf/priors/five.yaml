@@ -10,7 +10,15 @@ weights:
   reference_point: 1.0   # other weights measured: docs/results/README.md (priors.weights.reference_point=3 to try it)
   episode: 0.0          # srl-zoo's episode prior (not in the paper): a same/different-sequence discriminator on
                         # state pairs, its gradient reversed into the encoder.  Columns priors{4,5}_episode.
+  # srl-zoo's model losses (not in the paper; srl/model_losses.py), each with a learnt head:
+  inverse: 0.0          # inverse model: a_t from (s_t, s_t+1); cross-entropy over action ids, MSE for continuous ones
+  forward: 0.0          # forward model: s_t+1 - s_t from (s_t, a_t), MSE
+  reward: 0.0           # reward model: the class of the reward at t+1 from (s_t, s_t+1), cross-entropy
+  reconstruction: 0.0   # autoencoder: each frame decoded from its state (the DAE's decoder, no noise), MSE
 reference:
   mode: adhoc          # adhoc: the dataset's reference point named by dataset.reference; random: a random training state
   tolerance: null      # per-axis tolerance override (list); null: the preset's dataset.reference_tolerance, else the dataset.json one
 cross_episode_only: false   # only pair transitions from different sequences
+split: null          # {loss: size, ...}: each named loss sees only its slice of the state (in this order; the sizes sum
+                     # to state_dim; a loss's value may name another entry to share its slice); the others, every
+                     # metric and the RL observation read the whole state.  e.g. {reconstruction: 1, inverse: 1, reward: 1}

@@ -26,6 +26,8 @@ class EncoderModule(L.LightningModule):
 
     #: False where the encoder input is not a fixed function of the frame (the DAE's noisy input).
     cache_allowed = True
+    #: the encoder's outputs per state dimension (the VAE's 2: μ and log σ²; its ``encode`` returns μ)
+    outputs_per_dim = 1
 
     def __init__(self, backbone: str = "cnn", state_dim: int = 3, freeze: int = 0, pretrained=False,
                  hidden: int = 512, normalize: str = "simple", image_size: int = 64, lr: float = 1e-3,
@@ -33,7 +35,8 @@ class EncoderModule(L.LightningModule):
                  encoder_kwargs: dict | None = None, frozen_cache: str = "off", frozen_cache_mb: float = 1024.0):
         super().__init__()
         self.save_hyperparameters()
-        self.encoder = build_encoder(backbone, state_dim=state_dim, freeze=freeze, pretrained=pretrained,
+        self.encoder = build_encoder(backbone, state_dim=state_dim * self.outputs_per_dim, freeze=freeze,
+                                     pretrained=pretrained,
                                      hidden=hidden, **(encoder_kwargs or {}))
         if channels_last:
             self.encoder.to(memory_format=torch.channels_last)

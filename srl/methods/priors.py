@@ -1,28 +1,42 @@
 """The robotic priors (``method=priors``): the pairs of each step built with tensor ops (:mod:`srl.pairs`), every
-prior of the registry (:data:`srl.priors.PRIORS`) with a weight > 0 evaluated and summed with its weight."""
+prior of the registry (:data:`srl.priors.PRIORS`) with a weight > 0 evaluated and summed with its weight. The
+registry holds srl-zoo's model losses too (inverse, forward, reward models, reconstruction), so this module trains
+any weighted combination of them on one state, or on slices of it (``priors.split``)."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
+import numpy as np
 import torch
 from omegaconf import OmegaConf
 
 from srl import pairs as P
 from srl.methods.encoder import EncoderModule
 from srl.methods.registry import Method, register_method
-from srl.priors import PRIORS, StepStates, check_weights
+from srl.priors import PRIORS, HeadContext, StepStates, check_context, check_split, check_weights
 
 __all__ = ["PriorsModule"]
 
 
 class PriorsModule(EncoderModule):
-    """The robotic priors. ``weights`` maps prior name (:data:`srl.priors.PRIORS`) -> weight (0 disables it)."""
+    """The robotic priors. ``weights`` maps prior name (:data:`srl.priors.PRIORS`) -> weight (0 disables it);
+    ``split`` (``priors.split``, :func:`srl.priors.check_split`) the slice of the state a named loss sees; the
+    dataset's actions and rewards (``action_dim``, ``n_actions``, ``reward_values``: :class:`srl.priors.HeadContext`)
+    size the learnt heads."""
 
     def __init__(self, weights: dict, action_match: str = "exact", action_precision: float = 0.05,
                  action_tolerance: float = 0.95, cross_episode_only: bool = False,
-                 reference_point=None, reference_tolerance=None, **kw):
+                 reference_point=None, reference_tolerance=None, split: dict | None = None, action_dim: int = 0,
+                 n_actions: int = 0, reward_values: list | None = None, **kw):
         super().__init__(**kw)
         self.save_hyperparameters()
         self.weights = check_weights(weights)
+        ctx = HeadContext(state_dim=int(self.hparams.state_dim), action_dim=int(action_dim), n_actions=int(n_actions),
+                          reward_values=tuple(float(r) for r in reward_values or ()),
+                          image_size=int(self.hparams.image_size))
+        check_context(self.weights, ctx)
+        self.slices = check_split(split, self.weights, ctx.state_dim)
         if self.weights.get("reference_point", 0) > 0 and reference_point is None:
             raise ValueError("priors.weights.reference_point > 0 needs a reference point (dataset.reference)")
         ref = torch.as_tensor(reference_point if reference_point is not None else [], dtype=torch.float32)
@@ -31,10 +45,13 @@ class PriorsModule(EncoderModule):
         self.register_buffer("ref_tol", tol, persistent=False)
         self.enabled = [name for name, w in self.weights.items() if w > 0]
         self.needed_pairs = {p for name in self.enabled for p in PRIORS[name].pairs}
-        # the learnt parts of the enabled priors (the episode prior's discriminator), optimised with the encoder
-        # (EncoderModule.configure_optimizers takes every trainable parameter)
-        self.prior_heads = torch.nn.ModuleDict({name: PRIORS[name].head(int(self.hparams.state_dim))
-                                                for name in self.enabled if PRIORS[name].head is not None})
+        self.needs_frames = any("frames" in PRIORS[name].needs for name in self.enabled)
+        # the learnt parts of the enabled priors (the episode prior's discriminator, the model losses' heads), each
+        # sized to the state it reads, optimised with the encoder (configure_optimizers takes every parameter)
+        self.prior_heads = torch.nn.ModuleDict({
+            name: PRIORS[name].head(ctx if name not in self.slices else
+                                    replace(ctx, state_dim=self.slices[name][1] - self.slices[name][0]))
+            for name in self.enabled if PRIORS[name].head is not None})
 
     def batch_pairs(self, batch) -> dict[str, torch.Tensor]:
         """Index pairs per pair set for one batch of transitions (tensor ops only)."""
@@ -55,16 +72,20 @@ class PriorsModule(EncoderModule):
             out["episode"], out["episode_same"] = P.episode_pairs(frame_ep)  # [P, 2] pairs, [P] bool labels
         return out
 
-    def prior_losses(self, s_all: torch.Tensor, batch, pairs: dict) -> tuple[dict[str, torch.Tensor], dict]:
-        """{prior: loss} over every registered prior (0 for the disabled ones), and the priors' extra logs."""
+    def prior_losses(self, s_all: torch.Tensor, batch, pairs: dict, frames: torch.Tensor | None = None
+                     ) -> tuple[dict[str, torch.Tensor], dict]:
+        """{prior: loss} over every registered prior (0 for the disabled ones), and the priors' extra logs.
+        ``frames``: the step's distinct frames, normalised (for the losses that need them)."""
         s, s1 = s_all[batch["idx_t"]], s_all[batch["idx_t1"]]
-        states = StepStates(s_all=s_all, s=s, ds=s1 - s, pairs=pairs)
+        states = StepStates(s_all=s_all, s=s, ds=s1 - s, pairs=pairs, action=batch.get("action"),
+                            action_id=batch.get("action_id"), reward_next=batch.get("reward_next"), frames=frames)
         zero, losses, logs = s_all.sum() * 0.0, {}, {}
         for name, prior in PRIORS.items():
             if not self.weights.get(name):
                 losses[name] = zero
                 continue
-            out = prior.loss(states, self.prior_heads[name] if name in self.prior_heads else None)
+            x = states.columns(*self.slices[name]) if name in self.slices else states
+            out = prior.loss(x, self.prior_heads[name] if name in self.prior_heads else None)
             losses[name], extra = out if isinstance(out, tuple) else (out, {})
             logs.update(extra)
         return losses, logs
@@ -72,7 +93,8 @@ class PriorsModule(EncoderModule):
     def training_step(self, batch, batch_idx):
         pairs = self.batch_pairs(batch)
         s_all = self.encode(batch["frames"])  # each distinct frame of the step encoded once
-        losses, logs = self.prior_losses(s_all, batch, pairs)
+        frames = self.prepare(batch["frames"]) if self.needs_frames else None  # the reconstruction's target
+        losses, logs = self.prior_losses(s_all, batch, pairs, frames)
         loss = sum(self.weights.get(k, 0.0) * v for k, v in losses.items())
         bs = len(batch["idx_t"])
         self.log("train/loss", loss, prog_bar=True, batch_size=bs)
@@ -86,6 +108,24 @@ class PriorsModule(EncoderModule):
         return loss
 
 
+def data_context(dm) -> dict:
+    """The dataset's actions and rewards as :class:`PriorsModule` takes them (``action_dim``, ``n_actions``,
+    ``reward_values``): from ``dataset.json`` (the discrete action table) and the reward array. A dataset whose
+    training transitions all have the zero action (and no action ids) has no actions: ``action_dim`` 0."""
+    meta, a = dm.meta, dm.arrays
+    table = meta.get("action_table") if meta.get("action_kind") == "discrete" else None
+    t = dm.train_starts
+    moved = bool(np.any(a["action"][t] != 0)) or bool(np.any(a["action_id"][t] >= 0))
+    return {"action_dim": int(meta.get("action_dim") or 0) if moved else 0,
+            "n_actions": len(table) if table and moved else 0,
+            "reward_values": sorted(float(r) for r in np.unique(a["reward"]))}
+
+
+def _split(cfg):
+    split = OmegaConf.select(cfg, "priors.split")
+    return OmegaConf.to_container(split, resolve=True) if OmegaConf.is_config(split) else split
+
+
 def _build(cfg, dm, encoder: dict) -> PriorsModule:
     ref = dm.reference
     return PriorsModule(
@@ -93,14 +133,25 @@ def _build(cfg, dm, encoder: dict) -> PriorsModule:
         action_precision=float(cfg.dataset.action_precision), action_tolerance=float(cfg.dataset.action_tolerance),
         cross_episode_only=bool(cfg.priors.cross_episode_only),
         reference_point=None if ref is None else ref.point.tolist(),
-        reference_tolerance=None if ref is None else ref.tolerance.tolist(), **encoder)
+        reference_tolerance=None if ref is None else ref.tolerance.tolist(), split=_split(cfg), **data_context(dm),
+        **encoder)
 
 
 def _check(cfg) -> None:
-    check_weights(OmegaConf.to_container(cfg.priors.weights))
+    weights = check_weights(OmegaConf.to_container(cfg.priors.weights))
     if cfg.priors.reference.mode not in ("adhoc", "random"):
         raise ValueError(f"priors.reference.mode: expected adhoc or random, got {cfg.priors.reference.mode!r}")
+    try:
+        split = _split(cfg)
+    except Exception as e:  # noqa: BLE001 (an interpolation that does not resolve, e.g. no split for this state_dim)
+        raise ValueError(f"priors.split: {type(e).__name__}: {str(e).splitlines()[0]}") from None
+    check_split(split, weights, int(cfg.state_dim))
+
+
+def _check_data(cfg, dm) -> None:
+    check_context(check_weights(OmegaConf.to_container(cfg.priors.weights)),
+                  HeadContext(state_dim=int(cfg.state_dim), **data_context(dm)))
 
 
 register_method(Method("priors", data="transitions", trains=True, build=_build, module=PriorsModule, priors=True,
-                       check=_check))
+                       check=_check, check_data=_check_data))

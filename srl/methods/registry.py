@@ -24,7 +24,9 @@ class Method:
       saved;
     - ``refit``: ``srl-evaluate`` rebuilds it from the training frames instead (deterministic: pixels, PCA);
     - ``priors``: it reads the ``priors.*`` config (weights, reference point);
-    - ``check(cfg)``: its own config checks; raise ``ValueError("<key>: <message>")``.
+    - ``check(cfg)``: its own config checks; raise ``ValueError("<key>: <message>")``;
+    - ``check_data(cfg, dm)``: its checks of the config against the set-up dataset (e.g. a loss that needs actions
+      on a dataset without any), run by :func:`srl.build.build_module` before the build; the same kind of error.
     """
 
     name: str
@@ -35,6 +37,7 @@ class Method:
     refit: bool = False
     priors: bool = False
     check: Callable | None = None
+    check_data: Callable | None = None
 
 
 METHODS: dict[str, Method] = {}

@@ -1,0 +1,7 @@
+# Variational autoencoder (srl-zoo's "vae"): the encoder gives the mean and log-variance of a Gaussian over the
+# state, a sample is decoded by the autoencoder's decoder (5 transposed convolutions); loss = squared error summed
+# over the image + beta * KL(N(mu, sigma^2) || N(0, I)), per image. The state is the mean. srl/methods/vae.py
+name: vae
+beta: 1.0              # > 1: the beta-VAE (Higgins et al. 2017)
+batch_size: 20         # frames per step, as method=autoencoder
+min_steps: 3000        # as method=autoencoder (conf/method/autoencoder.yaml): at least this many optimizer steps

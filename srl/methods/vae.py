@@ -1,0 +1,62 @@
+"""The variational autoencoder (``method=vae``; β-VAE with ``method.beta`` > 1): the encoder gives μ and log σ² of a
+diagonal Gaussian over the state, a state drawn from it is decoded by the autoencoder's decoder (5 transposed
+convolutions, :mod:`srl.autoencoder`), and the loss is the reconstruction error + β·KL to N(0, I)
+(:func:`srl.model_losses.vae_loss`). The state (every metric, the RL observation) is μ."""
+
+from __future__ import annotations
+
+import torch
+
+from srl.autoencoder import ConvDecoder
+from srl.methods.encoder import EncoderModule
+from srl.methods.registry import Method, register_method
+from srl.model_losses import vae_loss
+
+__all__ = ["VAEModule"]
+
+
+class VAEModule(EncoderModule):
+    """The encoder's head has 2 × state_dim outputs: μ, then log σ²; :meth:`encode` returns μ."""
+
+    outputs_per_dim = 2
+
+    def __init__(self, beta: float = 1.0, **kw):
+        super().__init__(**kw)
+        self.save_hyperparameters()
+        self.decoder = ConvDecoder(self.hparams.state_dim, self.hparams.image_size)
+
+    def gaussian(self, frames_uint8: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(μ, log σ²) of the frames' states."""
+        h = super().encode(frames_uint8)
+        d = int(self.hparams.state_dim)
+        return h[:, :d], h[:, d:]
+
+    def encode(self, frames_uint8: torch.Tensor) -> torch.Tensor:
+        return self.gaussian(frames_uint8)[0]
+
+    def training_step(self, batch, batch_idx):
+        mu, logvar = self.gaussian(batch["frames"])
+        x = self.prepare(batch["frames"])
+        z = mu + torch.exp(0.5 * logvar) * torch.randn_like(mu)  # the reparameterisation trick
+        loss, rec, kl = vae_loss(self.decoder(z), x, mu, logvar, beta=float(self.hparams.beta))
+        n = len(x)
+        self.log("train/loss", loss, prog_bar=True, batch_size=n)
+        self.log("train/reconstruction", rec, batch_size=n)
+        self.log("train/kl", kl, batch_size=n)
+        return loss
+
+
+def _build(cfg, dm, encoder: dict) -> VAEModule:
+    return VAEModule(beta=float(cfg.method.beta), **encoder)
+
+
+def _check(cfg) -> None:
+    try:
+        beta = float(cfg.method.beta)
+    except (TypeError, ValueError):
+        raise ValueError(f"method.beta: expected a number, got {cfg.method.beta!r}") from None
+    if not beta >= 0:
+        raise ValueError(f"method.beta: must be >= 0, got {cfg.method.beta}")
+
+
+register_method(Method("vae", data="frames", trains=True, build=_build, module=VAEModule, check=_check))
