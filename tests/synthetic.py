@@ -1,6 +1,8 @@
 """A small synthetic dataset in the real on-disk format (``sim.format``), for unit tests of the data and
 training code that need no PyBullet: a square blob moving in the image plane with 8 discrete actions,
-reward 1 near a "button" point, -1 near the border, 0 elsewhere."""
+reward 1 near a "button" point, -1 near the border, 0 elsewhere. ``actions="continuous"``: a random displacement
+per step (multiples of 0.04, ids −1, as datasets 3–4); ``actions="none"``: the blob jumps at random and every action
+is zero (a dataset without actions)."""
 
 from __future__ import annotations
 
@@ -27,7 +29,8 @@ def _render(pos: np.ndarray, size: int, bg: np.ndarray) -> np.ndarray:
     return img
 
 
-def make_synthetic(path: str | Path, episodes: int = 6, steps: int = 30, size: int = 64, seed: int = 0) -> Path:
+def make_synthetic(path: str | Path, episodes: int = 6, steps: int = 30, size: int = 64, seed: int = 0,
+                   actions: str = "discrete") -> Path:
     rng = np.random.default_rng(seed)
     frames, cols = [], {k: [] for k in ("episode", "step", "action", "action_id", "reward", "state")}
     for e in range(episodes):
@@ -39,17 +42,23 @@ def make_synthetic(path: str | Path, episodes: int = 6, steps: int = 30, size: i
             border = np.abs(pos).max() > 0.85
             reward = 1.0 if near_button else (-1.0 if border else 0.0)
             a = int(rng.integers(len(ACTIONS))) if t < steps - 1 else -1
+            move = ACTIONS[a] if a >= 0 else np.zeros(2, np.float32)
+            if actions == "continuous" and a >= 0:
+                move, a = (rng.integers(-2, 3, 2) * 0.04).astype(np.float32), -1
+            elif actions == "none" and a >= 0:
+                move, a = rng.uniform(-0.1, 0.1, 2).astype(np.float32), -1
             for k, v in (("episode", e), ("step", t), ("action_id", a), ("reward", reward), ("state", pos.copy()),
-                         ("action", ACTIONS[a] if a >= 0 else np.zeros(2, np.float32))):
+                         ("action", np.zeros(2, np.float32) if actions == "none" else move)):
                 cols[k].append(v)
-            if a >= 0:
-                pos = np.clip(pos + ACTIONS[a], -0.95, 0.95).astype(np.float32)
+            if t < steps - 1:
+                pos = np.clip(pos + move, -0.95, 0.95).astype(np.float32)
     dtypes = {"episode": np.int32, "step": np.int32, "action": np.float32, "action_id": np.int64,
               "reward": np.float32, "state": np.float32}
     arrays = {k: np.asarray(v, dtype=dtypes[k]) for k, v in cols.items()}
     meta = {"name": "synthetic", "scene": "synthetic", "generator": {"seed": seed, "episodes": episodes,
             "steps": steps}, "image_size": size, "state_dim": 2, "state_names": ["x", "y"],
-            "action_kind": "discrete", "action_dim": 2, "action_table": ACTIONS.tolist(),
+            "action_kind": "discrete" if actions == "discrete" else "continuous", "action_dim": 2,
+            "action_table": ACTIONS.tolist() if actions == "discrete" else None,
             "reward_meaning": {"1": "near the button", "-1": "near the border", "0": "elsewhere"},
             "reference_points": {"button": {"point": BUTTON.tolist(), "tolerance": [0.12, 0.12]}},
             "camera": {}}

@@ -128,7 +128,8 @@ def test_registry_losses_match_the_functions():
     assert out["causality"] == priors.causality(s, caus)
     assert out["reference_point"] == priors.reference_point(s, ref)
     assert priors.PRIORS["reference_point"].pairs == ("reference",)
-    assert priors.PRIORS["episode"].head is priors.EpisodeDiscriminator
+    head = priors.PRIORS["episode"].head(priors.HeadContext(state_dim=3))  # heads are built from a context
+    assert isinstance(head, priors.EpisodeDiscriminator) and head.net[0].in_features == 6
 
 
 def test_check_weights_names_the_key():

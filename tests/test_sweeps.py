@@ -62,7 +62,9 @@ def test_every_column_composes(profile, partial, tmp_path):
         freeze = {"ground_truth": cfg.backbone.freeze, "priors5_freeze0": 0, "pixels": cfg.backbone.freeze,
                   "pca": cfg.backbone.freeze}.get(col, partial)
         assert cfg.backbone.freeze == freeze, col
-        assert cfg.method.name == ("priors" if col.startswith("priors") else col)
+        # srl-zoo's model losses are entries of the priors' registry (priors.weights.*); the VAE is its own method
+        model_losses = {"inverse", "forward_inverse", "reward_inverse", "split_ae_inverse_reward"}
+        assert cfg.method.name == ("priors" if col.startswith("priors") or col in model_losses else col)
         if col.startswith("priors"):
             assert cfg.priors.name == ("four" if col.startswith("priors4") else
                                        "five_random" if "random" in col else "five")

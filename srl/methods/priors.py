@@ -19,6 +19,12 @@ from srl.priors import PRIORS, HeadContext, StepStates, check_context, check_spl
 __all__ = ["PriorsModule"]
 
 
+def _head_key(name: str) -> str:
+    """The key of a prior's head in ``prior_heads``: its name, unless that is an attribute of ``nn.ModuleDict``
+    (the forward model's ``forward``), which a ModuleDict refuses: then ``<name>_model``."""
+    return f"{name}_model" if hasattr(torch.nn.ModuleDict, name) else name
+
+
 class PriorsModule(EncoderModule):
     """The robotic priors. ``weights`` maps prior name (:data:`srl.priors.PRIORS`) -> weight (0 disables it);
     ``split`` (``priors.split``, :func:`srl.priors.check_split`) the slice of the state a named loss sees; the
@@ -49,9 +55,14 @@ class PriorsModule(EncoderModule):
         # the learnt parts of the enabled priors (the episode prior's discriminator, the model losses' heads), each
         # sized to the state it reads, optimised with the encoder (configure_optimizers takes every parameter)
         self.prior_heads = torch.nn.ModuleDict({
-            name: PRIORS[name].head(ctx if name not in self.slices else
-                                    replace(ctx, state_dim=self.slices[name][1] - self.slices[name][0]))
+            _head_key(name): PRIORS[name].head(ctx if name not in self.slices else
+                                               replace(ctx, state_dim=self.slices[name][1] - self.slices[name][0]))
             for name in self.enabled if PRIORS[name].head is not None})
+
+    def head(self, name: str) -> torch.nn.Module | None:
+        """The learnt head of the prior ``name``, or None."""
+        key = _head_key(name)
+        return self.prior_heads[key] if key in self.prior_heads else None
 
     def batch_pairs(self, batch) -> dict[str, torch.Tensor]:
         """Index pairs per pair set for one batch of transitions (tensor ops only)."""
@@ -85,7 +96,7 @@ class PriorsModule(EncoderModule):
                 losses[name] = zero
                 continue
             x = states.columns(*self.slices[name]) if name in self.slices else states
-            out = prior.loss(x, self.prior_heads[name] if name in self.prior_heads else None)
+            out = prior.loss(x, self.head(name))
             losses[name], extra = out if isinstance(out, tuple) else (out, {})
             logs.update(extra)
         return losses, logs
