@@ -21,5 +21,13 @@ columns:
   - {column: autoencoder, obs: learned, train: autoencoder}
   - {column: pixels, obs: pixels}                      # the 64 px frame, SB3's CnnPolicy (end to end)
   - {column: random, obs: random}                      # a random frozen small CNN: the floor
+  # srl-zoo's model losses and the S-RL Toolbox's split state (not in the paper, #19); stage 1 trains them as table 2's
+  # columns of the same name (drop them with columns=... for the paper's five)
+  - {column: inverse, obs: learned, train: inverse}
+  - {column: forward_inverse, obs: learned, train: forward_inverse}
+  - {column: reward_inverse, obs: learned, train: reward_inverse}
+  - {column: vae, obs: learned, train: vae}
+  - {column: split_ae_inverse_reward, obs: learned, train: split_ae_inverse_reward}
+  - {column: priors5_inverse, obs: learned, train: priors5_inverse}
 seeds: [0, 1, 2]
 overrides: []                       # srl-rl overrides of every job (e.g. eval.every_steps=10240)

@@ -12,6 +12,12 @@ columns:
   - {column: priors5_freeze0, paper: priors5_freeze0}
   - {column: pixels, paper: null}       # not in the paper (#8): raw image, 16 px (conf/method/pixels.yaml)
   - {column: pca, paper: null}          # not in the paper (#8): PCA of the training images (conf/method/pca.yaml)
+  - {column: inverse, paper: null}      # not in the paper (#19): srl-zoo's inverse model alone
+  - {column: forward_inverse, paper: null}  # not in the paper (#19): forward + inverse models
+  - {column: reward_inverse, paper: null}   # not in the paper (#19): reward + inverse models
+  - {column: vae, paper: null}          # not in the paper (#19): variational autoencoder (conf/method/vae.yaml)
+  - {column: split_ae_inverse_reward, paper: null}  # not in the paper (#19): the S-RL Toolbox's split state (1/1/1)
+  - {column: priors5_inverse, paper: null}  # not in the paper (#19): the five priors + an inverse model
 seeds: [0, 1, 2, 3, 4]        # the reported seeds (docs/results); development seeds are 100 and up
 profiles:
   cpu: [profile=cpu]

@@ -34,21 +34,22 @@ def test_dry_run_lists_the_jobs_and_writes_the_manifest(tmp_path):
     p = _sweep(["rl_table2", f"sweep_dir={tmp_path}", "dry_run=true"])
     assert p.returncode == 0, p.stderr
     m = json.loads((tmp_path / "sweep.json").read_text())
-    cols = ["ground_truth", "priors5", "autoencoder", "pixels", "random"]
+    zoo = ["inverse", "forward_inverse", "reward_inverse", "vae", "split_ae_inverse_reward", "priors5_inverse"]  # #19
+    cols = ["ground_truth", "priors5", "autoencoder", "pixels", "random", *zoo]
     assert m["kind"] == "rl" and m["env"] == "static_button_distractors"
     assert m["total_steps"] == 81920 and m["jobs"] == 2
     assert m["columns"] == cols and m["seeds"] == [0, 1, 2]
     assert [(e["column"], e["seed"]) for e in m["expected"]] == [(c, s) for c in cols for s in range(3)]
     assert {(n["column"], n["seed"]) for n in m["representations"]["needed"]} == \
-        {(c, s) for c in ("priors5_freeze3", "autoencoder") for s in range(3)}
-    assert "python -m sweeps.run table2 columns=priors5_freeze3,autoencoder seeds=0,1,2" in \
+        {(c, s) for c in ("priors5_freeze3", "autoencoder", *zoo) for s in range(3)}
+    assert f"python -m sweeps.run table2 columns=priors5_freeze3,autoencoder,{','.join(zoo)} seeds=0,1,2" in \
         m["representations"]["command"]
     jobs = [x for x in p.stdout.splitlines() if x.startswith("[rl-sweep] job ")]
-    assert len(jobs) == 15
+    assert len(jobs) == 3 * len(cols)
     # listed (and run) seed by seed: every column of seed 0 first
     assert "obs=learned" in jobs[1] and "column=priors5" in jobs[1] and "run=<priors5_freeze3 seed 0>" in jobs[1]
     assert "obs=pixels" in jobs[3] and "seed=0" in jobs[3] and "total_steps=81920" in jobs[3]
-    assert all("seed=0" in x for x in jobs[:5]) and all("seed=2" in x for x in jobs[10:])
+    assert all("seed=0" in x for x in jobs[:len(cols)]) and all("seed=2" in x for x in jobs[2 * len(cols):])
     assert sorted(x.name for x in tmp_path.iterdir()) == ["sweep.json"]  # nothing launched
 
     sub = tmp_path / "sub"
