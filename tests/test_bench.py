@@ -43,3 +43,14 @@ def test_bench_gpu_cpu_smoke(synthetic_dir, capsys):
     out = capsys.readouterr().out
     assert f"| cnn 64px freeze=0 | {resolve_precision('auto', 'cpu')}, channels_last=true |" in out
     assert "| paper profile (resnet18 freeze=3, 64 px, batch 10, bf16-mixed) |" in out
+
+
+def test_bench_losses_smoke(synthetic_dir):
+    from bench.bench_losses import ADDED, measure, table
+
+    rows = {k: ADDED[k] for k in ("five priors", "+ inverse", "+ reconstruction")}
+    times, info = measure(synthetic_dir, rounds=1, steps=1, warmup=1, rows=rows,
+                          extra=["state_dim=2", "priors.reference.tolerance=[0.5,0.5]"])
+    assert set(times) == set(rows) and all(t[0] > 0 for t in times.values()) and info["frames"] > 0
+    lines = table(times)
+    assert lines[2].startswith("| five priors |") and "| 1.000 | – |" in lines[2] and lines[3].startswith("| + inverse")

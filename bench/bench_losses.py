@@ -1,0 +1,130 @@
+"""What srl-zoo's model losses (issue 19) add to a training step of the five priors: the step time of the five
+priors alone and with each added loss (``priors.weights.<loss>=1``), on the same batches, in the same run.
+
+    PYTHONPATH=. python bench/bench_losses.py [--data DIR] [--rounds 5] [--steps 5] [--threads 2]
+
+One step = what ``PriorsModule.training_step`` does, without Lightning's loop and logging: the pair masks, the encoder
+on the step's distinct frames, every enabled loss, backward and an Adam step, at the cpu profile (small CNN, 64 px,
+64 transitions a step, the precision srl-train would use here). The configurations are interleaved round by round
+(so that a change of the machine's load hits all of them alike) and each round's time is the mean of ``--steps``
+steps; the table gives the median over the rounds [min-max] and its ratio to the five priors' median. The goal of
+issue 19: each added loss at most 10 % of the five-prior step. ``--data``: a 64 px dataset folder (default:
+``data/small_button-64px``, generated when missing, as ``srl-train`` does).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:  # `python bench/bench_losses.py` from the project root
+    sys.path.insert(0, str(ROOT))
+
+from bench.loop_common import build, load_avg  # noqa: E402
+from srl.build import resolve_precision  # noqa: E402
+
+#: row label -> the overrides added to the five priors
+ADDED = {"five priors": [], "+ inverse": ["priors.weights.inverse=1"], "+ forward": ["priors.weights.forward=1"],
+         "+ reward": ["priors.weights.reward=1"], "+ reconstruction": ["priors.weights.reconstruction=1"],
+         "+ inverse + forward + reward": ["priors.weights.inverse=1", "priors.weights.forward=1",
+                                          "priors.weights.reward=1"]}
+BASE = ["priors=five", "backbone=cnn", "image_size=64", "batch_size=64"]
+
+
+def ensure_data(path: Path) -> Path:
+    if (path / "dataset.json").exists():
+        return path
+    from sim.record import generate_dataset
+
+    print(f"[bench_losses] generating {path} (small_button)", flush=True)
+    return generate_dataset(scene="static_button_distractors", out_dir=path, episodes=20, steps=60, image_size=64,
+                            seed=0, workers=1, name="small_button", quiet=True)
+
+
+def train_step(module, opt, batch, autocast: bool) -> float:
+    """One optimiser step of ``module`` (a PriorsModule) on ``batch``; the loss value."""
+    opt.zero_grad(set_to_none=True)
+    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=autocast):
+        pairs = module.batch_pairs(batch)
+        s_all = module.encode(batch["frames"])
+        frames = module.prepare(batch["frames"]) if module.needs_frames else None
+        losses, _ = module.prior_losses(s_all, batch, pairs, frames)
+        loss = sum(module.weights[k] * v for k, v in losses.items() if module.weights.get(k))
+    loss.backward()
+    opt.step()
+    return float(loss)
+
+
+def measure(data: Path, rounds: int, steps: int, warmup: int, rows: dict[str, list[str]] | None = None,
+            extra: list[str] | None = None) -> tuple[dict[str, list[float]], dict]:
+    """{row: [ms per step of each round]} and what was measured (frames a step, precision)."""
+    rows = rows or ADDED
+    systems, batches, info = {}, None, {}
+    for label, overrides in rows.items():
+        cfg, dm, module = build([*BASE, *(extra or []), *overrides], str(data))
+        if batches is None:  # the same batches for every configuration: the five priors' sampler
+            batches = []
+            for b in dm.train_dataloader():
+                batches.append(b)
+                if len(batches) == steps:
+                    break
+            info = {"frames": statistics.mean(len(b["frames"]) for b in batches),
+                    "transitions": statistics.mean(len(b["idx_t"]) for b in batches),
+                    "precision": resolve_precision(cfg.precision, "cpu")}
+        module.train()
+        opt = torch.optim.Adam([p for p in module.parameters() if p.requires_grad], lr=1e-3)
+        systems[label] = (module, opt)
+    autocast = info["precision"] == "bf16-mixed"
+    for module, opt in systems.values():
+        for i in range(warmup):
+            train_step(module, opt, batches[i % len(batches)], autocast)
+    times = {label: [] for label in systems}
+    for _ in range(rounds):
+        for label, (module, opt) in systems.items():
+            t = time.perf_counter()
+            for b in batches:
+                train_step(module, opt, b, autocast)
+            times[label].append(1e3 * (time.perf_counter() - t) / len(batches))
+    return times, info
+
+
+def table(times: dict[str, list[float]]) -> list[str]:
+    base = statistics.median(times["five priors"]) if "five priors" in times else None
+    out = ["| losses | ms / step, median [min-max] | ÷ five priors | added |", "|---|---|---|---|"]
+    for label, ts in times.items():
+        med = statistics.median(ts)
+        ratio = med / base if base else float("nan")
+        added = "–" if label == "five priors" else f"{100 * (ratio - 1):+.1f} %"
+        out.append(f"| {label} | {med:.1f} [{min(ts):.1f}-{max(ts):.1f}] | {ratio:.3f} | {added} |")
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", default=str(ROOT / "data" / "small_button-64px"))
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--steps", type=int, default=5, help="batches a round (the same ones for every configuration)")
+    ap.add_argument("--warmup", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("overrides", nargs="*", help="srl-train overrides for every configuration (e.g. state_dim=2)")
+    args = ap.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    data = ensure_data(Path(args.data))
+    load_before = load_avg()
+    times, info = measure(data, args.rounds, args.steps, args.warmup, extra=args.overrides)
+    print(f"\n## Step time: five priors + srl-zoo's model losses ({data.name}, small CNN 64 px, "
+          f"{info['transitions']:.0f} transitions = {info['frames']:.0f} distinct frames a step, {info['precision']}, "
+          f"{args.threads} torch threads, {args.rounds} interleaved rounds of {args.steps} steps; load average "
+          f"{load_before} before, {load_avg()} after, {os.cpu_count()} cores)\n")
+    print("\n".join(table(times)))
+
+
+if __name__ == "__main__":
+    main()
