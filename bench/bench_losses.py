@@ -5,9 +5,10 @@ priors alone and with each added loss (``priors.weights.<loss>=1``), on the same
 
 One step = what ``PriorsModule.training_step`` does, without Lightning's loop and logging: the pair masks, the encoder
 on the step's distinct frames, every enabled loss, backward and an Adam step, at the cpu profile (small CNN, 64 px,
-64 transitions a step, the precision srl-train would use here). The configurations are interleaved round by round
-(so that a change of the machine's load hits all of them alike) and each round's time is the mean of ``--steps``
-steps; the table gives the median over the rounds [min-max] and its ratio to the five priors' median. The goal of
+64 transitions a step, the precision srl-train would use here). The configurations are interleaved step by step
+(so that a change of the machine's load hits all of them alike), timed in CPU seconds of this process by default
+(``--clock wall`` for wall seconds), and each round's time is the mean of ``--steps`` steps; the table gives the
+median over the rounds [min-max] and its ratio to the five priors' (of the medians, and of the minima). The goal of
 issue 19: each added loss at most 10 % of the five-prior step. ``--data``: a 64 px dataset folder (default:
 ``data/small_button-64px``, generated when missing, as ``srl-train`` does).
 """
@@ -63,8 +64,10 @@ def train_step(module, opt, batch, autocast: bool) -> float:
 
 
 def measure(data: Path, rounds: int, steps: int, warmup: int, rows: dict[str, list[str]] | None = None,
-            extra: list[str] | None = None) -> tuple[dict[str, list[float]], dict]:
-    """{row: [ms per step of each round]} and what was measured (frames a step, precision)."""
+            extra: list[str] | None = None, clock=time.process_time) -> tuple[dict[str, list[float]], dict]:
+    """{row: [ms per step of each round]} and what was measured (frames a step, precision). ``clock``: the
+    process's CPU time by default (all its threads: the work done, which a loaded machine disturbs less than the
+    wall clock), or ``time.perf_counter``."""
     rows = rows or ADDED
     systems, batches, info = {}, None, {}
     for label, overrides in rows.items():
@@ -87,22 +90,29 @@ def measure(data: Path, rounds: int, steps: int, warmup: int, rows: dict[str, li
             train_step(module, opt, batches[i % len(batches)], autocast)
     times = {label: [] for label in systems}
     for _ in range(rounds):
-        for label, (module, opt) in systems.items():
-            t = time.perf_counter()
-            for b in batches:
+        spent = dict.fromkeys(systems, 0.0)
+        for b in batches:  # interleaved step by step: a change of the machine's load hits every configuration
+            for label, (module, opt) in systems.items():
+                t = clock()
                 train_step(module, opt, b, autocast)
-            times[label].append(1e3 * (time.perf_counter() - t) / len(batches))
+                spent[label] += clock() - t
+        for label in systems:
+            times[label].append(1e3 * spent[label] / len(batches))
     return times, info
 
 
 def table(times: dict[str, list[float]]) -> list[str]:
-    base = statistics.median(times["five priors"]) if "five priors" in times else None
-    out = ["| losses | ms / step, median [min-max] | ÷ five priors | added |", "|---|---|---|---|"]
+    """Markdown rows: the median [min-max] over the rounds, its ratio to the five priors' median (and the ratio of
+    the minima, a second estimate less sensitive to interference), and the added time in %."""
+    base = times.get("five priors")
+    out = ["| losses | ms / step, median [min-max] | ÷ five priors (medians) | ÷ five priors (minima) | added |",
+           "|---|---|---|---|---|"]
     for label, ts in times.items():
         med = statistics.median(ts)
-        ratio = med / base if base else float("nan")
+        ratio = med / statistics.median(base) if base else float("nan")
+        ratio_min = min(ts) / min(base) if base else float("nan")
         added = "–" if label == "five priors" else f"{100 * (ratio - 1):+.1f} %"
-        out.append(f"| {label} | {med:.1f} [{min(ts):.1f}-{max(ts):.1f}] | {ratio:.3f} | {added} |")
+        out.append(f"| {label} | {med:.1f} [{min(ts):.1f}-{max(ts):.1f}] | {ratio:.3f} | {ratio_min:.3f} | {added} |")
     return out
 
 
@@ -113,16 +123,19 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--steps", type=int, default=5, help="batches a round (the same ones for every configuration)")
     ap.add_argument("--warmup", type=int, default=2)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
+                    help="cpu: the process's CPU seconds (default; steadier on a loaded machine); wall: wall seconds")
     ap.add_argument("overrides", nargs="*", help="srl-train overrides for every configuration (e.g. state_dim=2)")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     data = ensure_data(Path(args.data))
     load_before = load_avg()
-    times, info = measure(data, args.rounds, args.steps, args.warmup, extra=args.overrides)
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
+    times, info = measure(data, args.rounds, args.steps, args.warmup, extra=args.overrides, clock=clock)
     print(f"\n## Step time: five priors + srl-zoo's model losses ({data.name}, small CNN 64 px, "
           f"{info['transitions']:.0f} transitions = {info['frames']:.0f} distinct frames a step, {info['precision']}, "
-          f"{args.threads} torch threads, {args.rounds} interleaved rounds of {args.steps} steps; load average "
-          f"{load_before} before, {load_avg()} after, {os.cpu_count()} cores)\n")
+          f"{args.threads} torch threads, {args.clock} clock, {args.rounds} rounds of {args.steps} steps interleaved "
+          f"step by step; load average {load_before} before, {load_avg()} after, {os.cpu_count()} cores)\n")
     print("\n".join(table(times)))
 
 
