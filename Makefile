@@ -11,7 +11,7 @@ SEEDS  ?=
 PORT   ?= 6006
 
 .PHONY: install lock run test test-slow lint bench-sim bench bench-metrics bench-models bench-loop bench-cache \
-	bench-growth bench-sweep bench-gpu bench-viewer table rl-table smoke dashboard clean
+	bench-growth bench-sweep bench-gpu bench-viewer bench-losses table rl-table smoke dashboard clean
 
 install: $(STAMP)
 
@@ -81,6 +81,10 @@ bench-sweep: $(STAMP) $(BENCH_DATA)
 # On a CUDA machine (stops with a one-line message without CUDA); generates the 224 px dataset when missing.
 bench-gpu: $(STAMP) $(BENCH_DATA)
 	PYTHONPATH=. $(BIN)/python bench/bench_gpu.py --data $(BENCH_DATA) --paper-data $(DATA_ROOT)/static_button_distractors-224px
+
+# Step time of the five priors + each of srl-zoo's model losses (issue 19); small_button is generated when missing.
+bench-losses: $(STAMP)
+	PYTHONPATH=. $(BIN)/python bench/bench_losses.py --data $(DATA_ROOT)/small_button-64px
 
 # viewer.html: size and load time in headless Chromium at 60 / 5 200 / 18 750 frames (DATA=<dataset folder>: its frames)
 bench-viewer: $(STAMP)

@@ -7,8 +7,9 @@ One step = what ``PriorsModule.training_step`` does, without Lightning's loop an
 on the step's distinct frames, every enabled loss, backward and an Adam step, at the cpu profile (small CNN, 64 px,
 64 transitions a step, the precision srl-train would use here). The configurations are interleaved step by step
 (so that a change of the machine's load hits all of them alike), timed in CPU seconds of this process by default
-(``--clock wall`` for wall seconds), and each round's time is the mean of ``--steps`` steps; the table gives the
-median over the rounds [min-max] and its ratio to the five priors' (of the medians, and of the minima). The goal of
+(``--clock wall`` for wall seconds); the table gives each configuration's step time, median [min-max] over
+``--rounds`` × ``--steps`` steps, and its ratio to the five priors' step on the same batch, timed just before it
+(paired ratios: a slow change of the load cancels out), median [quartiles]. The goal of
 issue 19: each added loss at most 10 % of the five-prior step. ``--data``: a 64 px dataset folder (default:
 ``data/small_button-64px``, generated when missing, as ``srl-train`` does).
 """
@@ -60,14 +61,14 @@ def train_step(module, opt, batch, autocast: bool) -> float:
         loss = sum(module.weights[k] * v for k, v in losses.items() if module.weights.get(k))
     loss.backward()
     opt.step()
-    return float(loss)
+    return float(loss.detach())
 
 
 def measure(data: Path, rounds: int, steps: int, warmup: int, rows: dict[str, list[str]] | None = None,
             extra: list[str] | None = None, clock=time.process_time) -> tuple[dict[str, list[float]], dict]:
-    """{row: [ms per step of each round]} and what was measured (frames a step, precision). ``clock``: the
-    process's CPU time by default (all its threads: the work done, which a loaded machine disturbs less than the
-    wall clock), or ``time.perf_counter``."""
+    """{row: [ms of each timed step, in the same order for every row]} and what was measured (frames a step,
+    precision). ``clock``: the process's CPU time by default (all its threads: the work done, which a loaded machine
+    disturbs less than the wall clock), or ``time.perf_counter``."""
     rows = rows or ADDED
     systems, batches, info = {}, None, {}
     for label, overrides in rows.items():
@@ -90,29 +91,36 @@ def measure(data: Path, rounds: int, steps: int, warmup: int, rows: dict[str, li
             train_step(module, opt, batches[i % len(batches)], autocast)
     times = {label: [] for label in systems}
     for _ in range(rounds):
-        spent = dict.fromkeys(systems, 0.0)
         for b in batches:  # interleaved step by step: a change of the machine's load hits every configuration
             for label, (module, opt) in systems.items():
                 t = clock()
                 train_step(module, opt, b, autocast)
-                spent[label] += clock() - t
-        for label in systems:
-            times[label].append(1e3 * spent[label] / len(batches))
+                times[label].append(1e3 * (clock() - t))
     return times, info
 
 
+def _quartiles(xs: list[float]) -> tuple[float, float, float]:
+    if len(xs) < 2:
+        return xs[0], xs[0], xs[0]
+    q = statistics.quantiles(xs, n=4, method="inclusive")
+    return q[0], statistics.median(xs), q[2]
+
+
 def table(times: dict[str, list[float]]) -> list[str]:
-    """Markdown rows: the median [min-max] over the rounds, its ratio to the five priors' median (and the ratio of
-    the minima, a second estimate less sensitive to interference), and the added time in %."""
+    """Markdown rows: ms per step, median [min-max] over every timed step; the paired ratio to the five priors (each
+    step ÷ the five priors' step on the same batch just before it: slow changes of the load cancel), median
+    [quartiles]; and the added time in % of the five-prior step (from the median paired ratio)."""
     base = times.get("five priors")
-    out = ["| losses | ms / step, median [min-max] | ÷ five priors (medians) | ÷ five priors (minima) | added |",
-           "|---|---|---|---|---|"]
+    out = ["| losses | ms / step, median [min-max] | ÷ five priors, paired: median [quartiles] | added |",
+           "|---|---|---|---|"]
     for label, ts in times.items():
         med = statistics.median(ts)
-        ratio = med / statistics.median(base) if base else float("nan")
-        ratio_min = min(ts) / min(base) if base else float("nan")
-        added = "–" if label == "five priors" else f"{100 * (ratio - 1):+.1f} %"
-        out.append(f"| {label} | {med:.1f} [{min(ts):.1f}-{max(ts):.1f}] | {ratio:.3f} | {ratio_min:.3f} | {added} |")
+        if base and label != "five priors":
+            q1, ratio, q3 = _quartiles([x / b for x, b in zip(ts, base, strict=True)])
+            cell, added = f"{ratio:.3f} [{q1:.3f}-{q3:.3f}]", f"{100 * (ratio - 1):+.1f} %"
+        else:
+            cell, added = "1", "–"
+        out.append(f"| {label} | {med:.1f} [{min(ts):.1f}-{max(ts):.1f}] | {cell} | {added} |")
     return out
 
 

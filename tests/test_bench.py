@@ -53,5 +53,5 @@ def test_bench_losses_smoke(synthetic_dir):
                           extra=["state_dim=2", "priors.reference.tolerance=[0.5,0.5]"])
     assert set(times) == set(rows) and all(t[0] > 0 for t in times.values()) and info["frames"] > 0
     lines = table(times)
-    assert lines[2].startswith("| five priors |") and "| 1.000 | 1.000 | – |" in lines[2]
+    assert lines[2].startswith("| five priors |") and "| 1 | – |" in lines[2]
     assert lines[3].startswith("| + inverse")
