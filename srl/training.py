@@ -88,6 +88,7 @@ def run(cfg: DictConfig) -> dict:
         summary = {"dataset": cfg.dataset.name, "dataset_dir": str(path), "method": method,
                    "priors": cfg.priors.name if spec.priors else None,
                    "priors_weights": OmegaConf.to_container(cfg.priors.weights) if spec.priors else None,
+                   "priors_split": {k: list(v) for k, v in getattr(module, "slices", {}).items()} or None,
                    "backbone": cfg.backbone.name, "freeze": int(cfg.backbone.freeze),
                    "pretrained": cfg.backbone.pretrained, "image_size": int(cfg.image_size),
                    "state_dim": int(cfg.state_dim), "seed": int(cfg.seed), "epochs": epochs,

@@ -66,7 +66,8 @@ def test_split_on_two_dimensions_shares_a_slice(synthetic_dir, tmp_path):
     """Dataset 1's split (state_dim 2): the reconstruction on dimension 0, the inverse and reward models on 1."""
     cfg = compose_train(["experiment=cols/split_ae_inverse_reward", "dataset=mobile_robot"], tmp_path)
     assert dict(cfg.priors.split) == {"reconstruction": 1, "inverse": 1, "reward": "inverse"}
-    _train("split_ae_inverse_reward", synthetic_dir, tmp_path)
+    metrics, _ = _train("split_ae_inverse_reward", synthetic_dir, tmp_path)
+    assert metrics["config"]["priors_split"] == {"reconstruction": [0, 1], "inverse": [1, 2], "reward": [1, 2]}
     m = PriorsModule.load_from_checkpoint(tmp_path / "checkpoints" / "last.ckpt", map_location="cpu")
     assert m.slices == {"reconstruction": (0, 1), "inverse": (1, 2), "reward": (1, 2)}
     assert m.head("inverse").net.in_features == 2 and m.head("reconstruction").state_dim == 1

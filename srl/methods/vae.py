@@ -47,16 +47,17 @@ class VAEModule(EncoderModule):
 
 
 def _build(cfg, dm, encoder: dict) -> VAEModule:
-    return VAEModule(beta=float(cfg.method.beta), **encoder)
+    return VAEModule(beta=float(cfg.method.get("beta", 1.0)), **encoder)
 
 
 def _check(cfg) -> None:
+    value = cfg.method.get("beta", 1.0)
     try:
-        beta = float(cfg.method.beta)
+        beta = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"method.beta: expected a number, got {cfg.method.beta!r}") from None
+        raise ValueError(f"method.beta: expected a number, got {value!r}") from None
     if not beta >= 0:
-        raise ValueError(f"method.beta: must be >= 0, got {cfg.method.beta}")
+        raise ValueError(f"method.beta: must be >= 0, got {value}")
 
 
 register_method(Method("vae", data="frames", trains=True, build=_build, module=VAEModule, check=_check))

@@ -3,7 +3,7 @@
 # head predicts s_t+1 - s_t from (s_t, a_t) (MSE) and another the action from (s_t, s_t+1).  Weights 1, partial freeze.
 defaults:
   - override /method: priors
-  - override /priors: none
+  - override /priors: inverse
 backbone:
   freeze: ${partial_freeze}
 priors:

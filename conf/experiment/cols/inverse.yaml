@@ -4,7 +4,7 @@
 # on 3-4; srl/model_losses.py).  Weight 1, partial freeze as the priors columns.
 defaults:
   - override /method: priors
-  - override /priors: none
+  - override /priors: inverse
 backbone:
   freeze: ${partial_freeze}
 priors:

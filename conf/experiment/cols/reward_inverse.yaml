@@ -3,7 +3,7 @@
 # (s_t, s_t+1), a small MLP, cross-entropy) + the inverse model, on one state.  Weights 1, partial freeze.
 defaults:
   - override /method: priors
-  - override /priors: none
+  - override /priors: inverse
 backbone:
   freeze: ${partial_freeze}
 priors:

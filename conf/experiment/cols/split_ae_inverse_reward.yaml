@@ -8,7 +8,7 @@
 # (or add a d<state_dim> entry).
 defaults:
   - override /method: priors
-  - override /priors: none
+  - override /priors: inverse
 backbone:
   freeze: ${partial_freeze}
 priors:
