@@ -6,11 +6,12 @@ priors alone and with each added loss (``priors.weights.<loss>=1``), on the same
 One step = what ``PriorsModule.training_step`` does, without Lightning's loop and logging: the pair masks, the encoder
 on the step's distinct frames, every enabled loss, backward and an Adam step, at the cpu profile (small CNN, 64 px,
 64 transitions a step, the precision srl-train would use here). The configurations are interleaved step by step
-(so that a change of the machine's load hits all of them alike), timed in CPU seconds of this process by default
-(``--clock wall`` for wall seconds); the table gives each configuration's step time, median [min-max] over
-``--rounds`` × ``--steps`` steps, and its ratio to the five priors' step on the same batch, timed just before it
-(paired ratios: a slow change of the load cancels out), median [quartiles]. The goal of
-issue 19: each added loss at most 10 % of the five-prior step. ``--data``: a 64 px dataset folder (default:
+(so that a change of the machine's load hits all of them alike), timed in wall seconds, or in CPU seconds of this
+process with ``--clock cpu`` (on a loaded machine: with ``--threads 1``, since with more threads the CPU time also
+counts the threads' spin-waits for a descheduled sibling). The table gives each configuration's step time, median
+[min-max] over ``--rounds`` × ``--steps`` steps, and its ratio to the five priors' step on the same batch, timed
+just before it (paired ratios: a slow change of the load cancels out), median [quartiles]. The goal of issue 19:
+each added loss at most 10 % of the five-prior step. ``--data``: a 64 px dataset folder (default:
 ``data/small_button-64px``, generated when missing, as ``srl-train`` does).
 """
 
@@ -65,10 +66,9 @@ def train_step(module, opt, batch, autocast: bool) -> float:
 
 
 def measure(data: Path, rounds: int, steps: int, warmup: int, rows: dict[str, list[str]] | None = None,
-            extra: list[str] | None = None, clock=time.process_time) -> tuple[dict[str, list[float]], dict]:
+            extra: list[str] | None = None, clock=time.perf_counter) -> tuple[dict[str, list[float]], dict]:
     """{row: [ms of each timed step, in the same order for every row]} and what was measured (frames a step,
-    precision). ``clock``: the process's CPU time by default (all its threads: the work done, which a loaded machine
-    disturbs less than the wall clock), or ``time.perf_counter``."""
+    precision). ``clock``: ``time.perf_counter`` (wall) or ``time.process_time`` (this process's CPU time)."""
     rows = rows or ADDED
     systems, batches, info = {}, None, {}
     for label, overrides in rows.items():
@@ -131,8 +131,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--steps", type=int, default=5, help="batches a round (the same ones for every configuration)")
     ap.add_argument("--warmup", type=int, default=2)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
-                    help="cpu: the process's CPU seconds (default; steadier on a loaded machine); wall: wall seconds")
+    ap.add_argument("--clock", choices=("cpu", "wall"), default="wall",
+                    help="wall: wall seconds (default); cpu: the process's CPU seconds, steadier on a loaded machine "
+                         "with --threads 1 (with more threads it also counts their spin-waits)")
     ap.add_argument("overrides", nargs="*", help="srl-train overrides for every configuration (e.g. state_dim=2)")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
