@@ -11,8 +11,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 ENTRY_POINTS = {"srl.train", "srl.evaluate", "sim.generate", "srl.rl.cli", "srl.rl.throughput"}
-GROUND_FLOOR = ["srl/priors.py", "srl/pairs.py", "srl/metrics.py", "srl/nieqa.py", "srl/neighbours.py",
-                "srl/reference_offset.py", "srl/feature_cache.py", "srl/autoencoder.py", "srl/baselines.py",
+GROUND_FLOOR = ["srl/priors.py", "srl/model_losses.py", "srl/pairs.py", "srl/metrics.py", "srl/nieqa.py",
+                "srl/neighbours.py", "srl/reference_offset.py", "srl/feature_cache.py", "srl/autoencoder.py",
+                "srl/baselines.py",
                 *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "srl" / "backbones").glob("*.py")), "sim/format.py"]
 
 
