@@ -70,7 +70,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     frames_from = None
     if args.data:
-        from sim.format import load_dataset
+        from sim.dataset_reader import load_dataset
 
         frames_from = np.asarray(load_dataset(args.data).frames)
     out = Path(args.out or tempfile.mkdtemp(prefix="bench-viewer-"))

@@ -1,6 +1,6 @@
 """Temporary folders of dataset writers, and the removal of those an interrupted writer left behind.
 
-:class:`sim.format.DatasetWriter` fills ``.<name>.tmp-<pid>-<host>-<random>`` beside the dataset folder and
+:class:`sim.dataset_writer.DatasetWriter` fills ``.<name>.tmp-<pid>-<host>-<random>`` beside the dataset folder and
 renames it into place at the end (an overwritten dataset is moved aside to ``.<name>.old-<pid>-<host>-...``
 first). A writer killed with ``kill -9`` (or a crash of the machine) leaves that folder behind: 15 MB for
 small_button, GBs at 224 px. :func:`remove_stale` deletes the ones whose writer process is gone; it is called

@@ -111,3 +111,19 @@ def test_cycle_finder_finds_one():
     """The check above can fail: a circle through a function-level import is found."""
     assert _find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": set()}) == ["a", "b", "c", "a"]
     assert _find_cycle({"a": {"b"}, "b": set()}) is None
+
+
+def test_every_import_of_a_project_module_resolves():
+    """``from <project module> import name`` names something that module has, lazy imports included (a moved
+    function leaves no import behind that only fails when its branch runs)."""
+    import importlib
+
+    paths = {_module_name(p) for p in _sources()}
+    bad = []
+    for path in _sources():
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module in paths and not node.level:
+                module = importlib.import_module(node.module)
+                bad += [f"{path.relative_to(ROOT)}:{node.lineno}: {node.module}.{a.name}" for a in node.names
+                        if not hasattr(module, a.name) and f"{node.module}.{a.name}" not in paths]
+    assert not bad, "imports of names that do not exist:\n" + "\n".join(bad)
