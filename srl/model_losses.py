@@ -36,10 +36,13 @@ __all__ = [
     "reward_classes",
     "reward_cross_entropy",
     "vae_loss",
+    "zero_loss",
 ]
 
 
-def _zero(*tensors: Tensor) -> Tensor:
+def zero_loss(*tensors: Tensor) -> Tensor:
+    """A scalar 0 that depends on every input, so backward() works and gives zero gradients (a loss with nothing
+    to average: no pairs, an empty batch)."""
     return sum(t.sum() for t in tensors) * 0.0
 
 
@@ -50,14 +53,14 @@ def action_cross_entropy(logits: Tensor, action_id: Tensor) -> Tensor:
     """Inverse model, discrete actions: −E[log softmax(logits)[a_t]]. logits [B, K]; action_id [B] in 0..K−1.
     log K for an uninformed head (zero logits)."""
     if logits.shape[0] == 0:
-        return _zero(logits)
+        return zero_loss(logits)
     return F.cross_entropy(logits.float(), action_id.long())
 
 
 def action_mse(pred: Tensor, action: Tensor) -> Tensor:
     """Inverse model, continuous actions: E‖â_t − a_t‖² / A (the mean over the B × A components)."""
     if pred.shape[0] == 0:
-        return _zero(pred)
+        return zero_loss(pred)
     return F.mse_loss(pred.float(), action.float())
 
 
@@ -65,7 +68,7 @@ def forward_mse(ds_pred: Tensor, ds: Tensor) -> Tensor:
     """Forward model: the mean over the B × D components of (Δŝ_t − Δs_t)². Both sides carry gradients (srl-zoo's
     choice): alone it is minimised by a constant state, which is why it is combined with an inverse model."""
     if ds.shape[0] == 0:
-        return _zero(ds_pred, ds)
+        return zero_loss(ds_pred, ds)
     return F.mse_loss(ds_pred.float(), ds.float())
 
 
@@ -79,7 +82,7 @@ def reward_cross_entropy(logits: Tensor, reward_class: Tensor) -> Tensor:
     """Reward model: −E[log softmax(logits)[c(r_{t+1})]]. logits [B, C]; reward_class [B]. A head predicting the
     empirical class distribution p of the batch gives its entropy H(p)."""
     if logits.shape[0] == 0:
-        return _zero(logits)
+        return zero_loss(logits)
     return F.cross_entropy(logits.float(), reward_class.long())
 
 
@@ -87,7 +90,7 @@ def reconstruction_mse(recon: Tensor, x: Tensor) -> Tensor:
     """Autoencoder: the mean over pixels and channels of (x̂ − x)², x the normalised input image (as
     ``method=autoencoder``)."""
     if x.shape[0] == 0:
-        return _zero(recon, x)
+        return zero_loss(recon, x)
     return F.mse_loss(recon.float(), x.float())
 
 
@@ -95,7 +98,7 @@ def gaussian_kl(mu: Tensor, logvar: Tensor) -> Tensor:
     """KL(N(μ, diag σ²) ‖ N(0, I)) = ½ Σ_d (μ_d² + σ_d² − log σ_d² − 1), summed over the D dimensions and averaged
     over the batch (Kingma & Welling 2014, appendix B). 0 at μ = 0, log σ² = 0."""
     if mu.shape[0] == 0:
-        return _zero(mu, logvar)
+        return zero_loss(mu, logvar)
     mu, logvar = mu.float(), logvar.float()
     return 0.5 * (mu * mu + logvar.exp() - logvar - 1.0).sum(-1).mean()
 
@@ -105,7 +108,7 @@ def vae_loss(recon: Tensor, x: Tensor, mu: Tensor, logvar: Tensor, beta: float =
     srl-zoo's ``generationLoss``) + β · :func:`gaussian_kl`, both averaged over the batch. Returns (loss,
     reconstruction term, KL term). β = 1: the VAE; β > 1: the β-VAE (Higgins et al. 2017)."""
     if x.shape[0] == 0:
-        z = _zero(recon, x, mu, logvar)
+        z = zero_loss(recon, x, mu, logvar)
         return z, z, z
     rec = ((recon.float() - x.float()) ** 2).flatten(1).sum(-1).mean()
     kl = gaussian_kl(mu, logvar)

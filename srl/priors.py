@@ -55,9 +55,7 @@ __all__ = [
 ]
 
 
-def _zero(*tensors: Tensor) -> Tensor:
-    """A scalar 0 that depends on every input, so backward() works and gives zero gradients."""
-    return sum(t.sum() for t in tensors) * 0.0
+_zero = M.zero_loss  # a scalar 0 attached to the graph (srl.model_losses.zero_loss)
 
 
 def safe_norm(x: Tensor, dim: int = -1) -> Tensor:
