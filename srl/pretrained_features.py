@@ -13,7 +13,14 @@ import torch
 from srl.backbones import BACKBONES, build_encoder, preprocess
 from srl.baselines import PCA
 
-__all__ = ["PretrainedPCA"]
+__all__ = ["PretrainedPCA", "check_backbone"]
+
+
+def check_backbone(name) -> None:
+    """A ValueError naming ``method.backbone`` unless ``name`` is a registered backbone with pretrained weights."""
+    if name not in BACKBONES or not BACKBONES[name].pretrained:
+        known = ", ".join(n for n, b in BACKBONES.items() if b.pretrained)
+        raise ValueError(f"method.backbone: {name!r} has no pretrained weights; expected one of {known}")
 
 
 class PretrainedPCA:
@@ -23,9 +30,7 @@ class PretrainedPCA:
 
     def __init__(self, state_dim: int, backbone: str = "efficientnet_lite0", normalize: str = "imagenet",
                  pool_size: int = 1, pretrained=True, batch_size: int = 256):
-        if backbone not in BACKBONES or not BACKBONES[backbone].pretrained:
-            known = ", ".join(n for n, b in BACKBONES.items() if b.pretrained)
-            raise ValueError(f"method.backbone: {backbone!r} has no pretrained weights; expected one of {known}")
+        check_backbone(backbone)
         spec = BACKBONES[backbone]
         self.backbone, self.normalize, self.state_dim = backbone, normalize, int(state_dim)
         kw = {"pool_size": int(pool_size)} if "pool_size" in inspect.signature(spec.cls).parameters else {}

@@ -55,7 +55,6 @@ __all__ = [
 ]
 
 
-_zero = M.zero_loss  # a scalar 0 attached to the graph (srl.model_losses.zero_loss)
 
 
 def safe_norm(x: Tensor, dim: int = -1) -> Tensor:
@@ -77,7 +76,7 @@ def temporal(ds: Tensor) -> Tensor:
     ds: [B, D] state changes Δs_t.  Returns the mean over the B transitions of the squared norm.
     """
     if ds.shape[0] == 0:
-        return _zero(ds)
+        return M.zero_loss(ds)
     return (ds * ds).sum(-1).mean()
 
 
@@ -88,7 +87,7 @@ def proportionality(ds: Tensor, pairs: Tensor) -> Tensor:
     :func:`safe_norm` so that Δs = 0 gives a finite gradient.
     """
     if pairs.shape[0] == 0:
-        return _zero(ds)
+        return M.zero_loss(ds)
     norms = safe_norm(ds)
     diff = norms[pairs[:, 1]] - norms[pairs[:, 0]]
     return (diff * diff).mean()
@@ -100,7 +99,7 @@ def repeatability(s: Tensor, ds: Tensor, pairs: Tensor) -> Tensor:
     s: [B, D] states at t; ds: [B, D] Δs; pairs: [P, 2] same-action pairs (i, j).
     """
     if pairs.shape[0] == 0:
-        return _zero(s, ds)
+        return M.zero_loss(s, ds)
     i, j = pairs[:, 0], pairs[:, 1]
     sim = torch.exp(-((s[j] - s[i]) ** 2).sum(-1))
     return (sim * ((ds[j] - ds[i]) ** 2).sum(-1)).mean()
@@ -113,7 +112,7 @@ def causality(s: Tensor, pairs: Tensor) -> Tensor:
     (see :func:`srl.pairs.causality_mask`).  1 when the two states coincide, → 0 when far apart.
     """
     if pairs.shape[0] == 0:
-        return _zero(s)
+        return M.zero_loss(s)
     i, j = pairs[:, 0], pairs[:, 1]
     return torch.exp(-((s[j] - s[i]) ** 2).sum(-1)).mean()
 
@@ -125,7 +124,7 @@ def reference_point(s: Tensor, pairs: Tensor) -> Tensor:
     (see :func:`srl.pairs.reference_mask`).
     """
     if pairs.shape[0] == 0:
-        return _zero(s)
+        return M.zero_loss(s)
     i, j = pairs[:, 0], pairs[:, 1]
     return ((s[i] - s[j]) ** 2).sum(-1).mean()
 
@@ -141,7 +140,7 @@ def episode_discrimination(logits: Tensor, same: Tensor) -> Tensor:
     carrying the sequence's identity.  log 2 for an uninformed discriminator (z = 0).
     """
     if logits.shape[0] == 0:
-        return _zero(logits)
+        return M.zero_loss(logits)
     return torch.nn.functional.binary_cross_entropy_with_logits(logits, same.to(logits.dtype))
 
 

@@ -6,9 +6,8 @@ from __future__ import annotations
 
 from hydra.utils import to_absolute_path
 
-from srl.backbones import BACKBONES
 from srl.methods.registry import Method, register_method
-from srl.pretrained_features import PretrainedPCA
+from srl.pretrained_features import PretrainedPCA, check_backbone
 
 
 def _build(cfg, dm, encoder: dict) -> PretrainedPCA:
@@ -21,10 +20,7 @@ def _build(cfg, dm, encoder: dict) -> PretrainedPCA:
 
 
 def _check(cfg) -> None:
-    name = cfg.method.get("backbone")
-    if name not in BACKBONES or not BACKBONES[name].pretrained:
-        known = ", ".join(n for n, b in BACKBONES.items() if b.pretrained)
-        raise ValueError(f"method.backbone: {name!r} has no pretrained weights; expected one of {known}")
+    check_backbone(cfg.method.get("backbone"))
     if cfg.method.get("normalize") not in ("imagenet", "simple"):
         raise ValueError(f"method.normalize: expected imagenet or simple, got {cfg.method.get('normalize')!r}")
 
