@@ -27,6 +27,7 @@ lr_decay: 0.0              # Torch7 optim.adam learningRateDecay: lr_t = lr / (1
 weight_decay: 0.0
 epochs: 15
 partial_freeze: 1          # freeze depth of the tables' "3f" columns (set by the profile)
+finetune_freeze: 0         # freeze depth of the tables' fine-tuned "0f" column (set by the profile)
 num_workers: 0             # DataLoader workers (batches are gathered with fancy indexing: 0 is fine)
 threads: null              # torch.set_num_threads per job (null: leave torch's default)
 precision: ${backbone.precision}          # per encoder (conf/backbone/*.yaml): auto (bf16-mixed where bf16 is native, else 32-true) | 32-true | bf16-mixed

@@ -135,6 +135,8 @@ def encoder_kwargs(cfg) -> dict:
                 weight_decay=float(cfg.weight_decay), channels_last=bool(cfg.channels_last),
                 frozen_cache=str(cfg.backbone.get("frozen_cache", "off")),
                 frozen_cache_mb=float(cfg.backbone.get("frozen_cache_mb", 1024)),
+                frozen_cache_dir=(to_absolute_path(str(cfg.backbone.frozen_cache_dir))
+                                  if cfg.backbone.get("frozen_cache_dir") else None),
                 encoder_kwargs={"pool_size": int(cfg.backbone.pool_size)} if cfg.backbone.get("pool_size") else None)
 
 

@@ -51,7 +51,8 @@ def reference_points(dm) -> dict:
 @torch.no_grad()
 def encode_frames(module, dm, which: str = "all") -> np.ndarray:
     module.eval()
-    out = [module.encode(b["frames"]).float().cpu() for b in dm.frames_dataloader(which)]
+    encode = getattr(module, "encode_batch", None) or (lambda b: module.encode(b["frames"]))
+    out = [encode(b).float().cpu() for b in dm.frames_dataloader(which)]
     return torch.cat(out).numpy()
 
 

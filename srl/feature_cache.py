@@ -13,17 +13,26 @@ noise to it): the module decides (``srl.methods.encoder.EncoderModule.cache_allo
 ``decide(...)`` says whether to build one (``mode``: "auto" | "on" | "off", a memory budget), and
 :class:`FrozenPrefixCache` holds it: one tensor ``[N_frames, C, H, W]`` in the prefix's output dtype (bf16 under
 bf16 autocast) indexed by the dataset's frame index. Pure PyTorch (no Lightning).
+
+On disk (``backbone.frozen_cache_dir``): :func:`cache_key` names a cache by everything its values depend on (the
+frames' checksum, the bytes of every parameter and buffer of the frozen prefix, the input preparation and the
+precision), so the jobs of a sweep that share a frozen pretrained trunk build it once; any change to the weights,
+the freeze depth or the data gives another key. :meth:`FrozenPrefixCache.load_or_build` reads it or builds and
+writes it (atomically: two jobs that build the same key at once both write a complete file).
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import torch
 from torch import Tensor, nn
 
-__all__ = ["CACHE_MODES", "FrozenPrefixCache", "decide", "prefix_output"]
+__all__ = ["CACHE_MODES", "FrozenPrefixCache", "cache_key", "decide", "prefix_output"]
 
 CACHE_MODES = ("auto", "on", "off")
 
@@ -32,6 +41,20 @@ def prefix_output(encoder: nn.Module, example: Tensor) -> Tensor:
     """The frozen prefix's output for one prepared (float, NCHW) input batch, without autograd."""
     with torch.no_grad():
         return encoder.frozen_prefix(example)
+
+
+def cache_key(encoder: nn.Module, frames_checksum: str, settings: str) -> str:
+    """A hex digest of what the frozen prefix's outputs depend on: the frames (``frames_checksum``, e.g. the
+    dataset's sha256 of frames.npy), every parameter and buffer of the frozen modules (name, shape, dtype, bytes),
+    the encoder's class and freeze depth, and ``settings`` (input normalisation, precision)."""
+    h = hashlib.sha256()
+    h.update(f"{type(encoder).__name__}|freeze={int(getattr(encoder, 'freeze', 0))}|{settings}|{frames_checksum}".encode())
+    for i, m in enumerate(encoder._frozen_modules()):
+        for name, t in sorted(m.state_dict().items()):
+            t = t.detach().cpu().contiguous().reshape(-1)
+            h.update(f"{i}.{name}|{tuple(t.shape)}|{t.dtype}".encode())
+            h.update(t.view(torch.uint8).numpy().tobytes() if t.numel() else b"")
+    return h.hexdigest()[:32]
 
 
 def decide(encoder: nn.Module, mode: str, n_frames: int, bytes_per_frame: int, budget_mb: float) -> tuple[bool, str]:
@@ -89,6 +112,26 @@ class FrozenPrefixCache:
         if out is None:
             raise ValueError("FrozenPrefixCache.build: no frames")
         return cls(out)
+
+    @classmethod
+    def load_or_build(cls, path: str | Path, encoder: nn.Module, frames, prepare: Callable[[Tensor], Tensor],
+                      batch_size: int = 256) -> tuple[FrozenPrefixCache, bool]:
+        """The cache stored at ``path`` if it holds one for ``len(frames)`` frames, else built and written there;
+        and whether it was loaded. A file that cannot be read is rebuilt (and overwritten)."""
+        path = Path(path)
+        if path.is_file():
+            try:
+                features = torch.load(path, map_location="cpu", weights_only=True)
+                if isinstance(features, Tensor) and features.shape[0] == len(frames):
+                    return cls(features), True
+            except Exception:  # a truncated or foreign file: rebuild it
+                pass
+        cache = cls.build(encoder, frames, prepare, batch_size=batch_size)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+        torch.save(cache.features.cpu(), tmp)
+        os.replace(tmp, path)
+        return cache, False
 
     def lookup(self, ids: Tensor, channels_last: bool = False) -> Tensor:
         h = self.features[ids.to(self.features.device)]

@@ -9,7 +9,8 @@ import torch
 
 from srl.backbones import CNNEncoder, ResNetEncoder
 from srl.data import SRLDataModule
-from srl.feature_cache import FrozenPrefixCache, decide
+from srl.evaluation import encode_frames
+from srl.feature_cache import FrozenPrefixCache, cache_key, decide
 from srl.methods.autoencoder import AutoencoderModule
 from srl.methods.priors import PriorsModule
 
@@ -107,11 +108,65 @@ def test_cache_fallback_over_budget(synthetic_dir, capsys):
     assert "frozen-prefix cache: off" in out and "backbone.frozen_cache_mb=0.5" in out
 
 
-def test_cache_on_reports_and_is_dropped(synthetic_dir, capsys):
+def test_cache_on_reports_and_serves_the_final_states(synthetic_dir, capsys):
     m = PriorsModule(weights=WEIGHTS, backbone="resnet18", freeze=7, state_dim=2, frozen_cache="auto")
-    _fit(m, synthetic_dir, steps=1)
+    trainer = _fit(m, synthetic_dir, steps=1)
     assert "frozen-prefix cache: on (180 frames" in capsys.readouterr().out
-    assert m.feature_cache is None  # freed at the end of fit
+    assert m.feature_cache is not None  # kept after fit: the final states of every frame read it
+    dm = trainer.datamodule
+    calls = []
+    orig = m.encoder.frozen_prefix
+    m.encoder.frozen_prefix = lambda x: (calls.append(len(x)), orig(x))[1]
+    cached = encode_frames(m, dm)
+    assert calls == [] and cached.shape == (180, 2)
+    m.feature_cache = None
+    torch.testing.assert_close(torch.from_numpy(encode_frames(m, dm)), torch.from_numpy(cached), rtol=1e-4, atol=1e-5)
+
+
+def test_cache_key_names_what_the_outputs_depend_on():
+    torch.manual_seed(0)
+    enc = ResNetEncoder(state_dim=3, freeze=6)
+    k = cache_key(enc, "abc", "normalize=simple")
+    assert k == cache_key(enc, "abc", "normalize=simple")
+    assert k != cache_key(enc, "abd", "normalize=simple")  # other frames
+    assert k != cache_key(enc, "abc", "normalize=imagenet")  # other input preparation
+    # a trainable (not frozen) weight does not change it; a frozen one does
+    with torch.no_grad():
+        enc.backbone.layer4[0].conv1.weight.add_(1.0)
+    assert k == cache_key(enc, "abc", "normalize=simple")
+    with torch.no_grad():
+        enc.backbone.conv1.weight[0, 0, 0, 0] += 1e-3
+    assert k != cache_key(enc, "abc", "normalize=simple")
+    assert cache_key(ResNetEncoder(state_dim=3, freeze=5), "abc", "s") != cache_key(ResNetEncoder(state_dim=3, freeze=6), "abc", "s")
+
+
+def test_cache_on_disk_is_shared_by_jobs(synthetic_dir, tmp_path, capsys):
+    """Two jobs with the same frozen weights and frames: the first writes the cache, the second reads it (and
+    never runs the prefix); other frozen weights give another file."""
+    store = tmp_path / "prefix_cache"
+    states = []
+    for seed in (0, 0, 1):
+        torch.manual_seed(seed)
+        m = PriorsModule(weights=WEIGHTS, backbone="resnet18", freeze=7, state_dim=2, frozen_cache="on",
+                         frozen_cache_dir=str(store))
+        calls = []
+        orig = m.encoder.frozen_prefix
+        m.encoder.frozen_prefix = lambda x, orig=orig, calls=calls: (calls.append(len(x)), orig(x))[1]
+        _fit(m, synthetic_dir, steps=1)
+        states.append((m.feature_cache.features.clone(), calls, capsys.readouterr().out))
+    (f0, c0, o0), (f1, c1, o1), (f2, c2, o2) = states
+    assert "written to" in o0 and c0 == [1, 180]
+    assert "read from" in o1 and c1 == [1]  # the probe frame only
+    assert torch.equal(f0, f1)
+    assert "written to" in o2 and not torch.equal(f0, f2)  # seed 1: other random frozen weights
+    assert len(list(store.glob("*.pt"))) == 2 and not list(store.glob(".*tmp*"))
+    # a damaged file is rebuilt, not trusted
+    victim = sorted(store.glob("*.pt"))[0]
+    victim.write_bytes(b"not a tensor")
+    cache, loaded = FrozenPrefixCache.load_or_build(victim, ResNetEncoder(state_dim=2, freeze=7).eval(),
+                                                    torch.zeros((4, 64, 64, 3), dtype=torch.uint8).numpy(),
+                                                    lambda f: f.float().movedim(-1, -3))
+    assert not loaded and len(cache) == 4 and torch.load(victim).shape[0] == 4
 
 
 def test_autoencoder_never_caches(synthetic_dir, capsys):

@@ -12,3 +12,4 @@ precision: auto
 channels_last: true
 frozen_cache: auto     # frozen-prefix cache (srl/feature_cache.py): auto (never for the CNN: its prefix is cheap) | on | off
 frozen_cache_mb: 1024  # memory budget of that cache; over it, training runs through the frozen blocks (a message says so)
+frozen_cache_dir: null   # a folder: the frozen-prefix cache is stored there and shared by jobs with the same frozen weights and frames

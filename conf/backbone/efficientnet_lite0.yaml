@@ -15,3 +15,4 @@ channels_last: true
 # from it (same results) from the depth registered for this encoder on; on | off force it.
 frozen_cache: auto
 frozen_cache_mb: 1024  # memory budget; over it, training runs through the frozen layers (a message says so)
+frozen_cache_dir: null   # a folder: the frozen-prefix cache is stored there and shared by jobs with the same frozen weights and frames

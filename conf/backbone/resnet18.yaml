@@ -13,3 +13,4 @@ channels_last: true
 # output once per frame and trains the rest from it (same results); on | off force it.
 frozen_cache: auto
 frozen_cache_mb: 1024  # memory budget; over it, training runs through the frozen layers (a message says so)
+frozen_cache_dir: null   # a folder: the frozen-prefix cache is stored there and shared by jobs with the same frozen weights and frames

@@ -4,12 +4,14 @@ prediction and the frozen-prefix cache. A method's system subclasses it and adds
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import lightning as L
 import numpy as np
 import torch
 
 from srl.backbones import build_encoder, preprocess
-from srl.feature_cache import FrozenPrefixCache, decide
+from srl.feature_cache import FrozenPrefixCache, cache_key, decide
 
 __all__ = ["EncoderModule"]
 
@@ -21,7 +23,9 @@ class EncoderModule(L.LightningModule):
     start of ``fit`` the frozen layers' output is computed once for every frame of the datamodule's dataset; then
     :meth:`encode` called on a batch's ``frames`` (the batch stashed by the ``on_*_batch_start`` hooks, which
     carries the frames' dataset indices in ``frame_ids``/``index``) runs only the trainable rest of the encoder.
-    Any other input goes through the whole encoder. Dropped at the end of ``fit``.
+    Any other input goes through the whole encoder. Kept after ``fit`` so that :meth:`encode_batch` (the final
+    states of every frame) reads it too. With ``frozen_cache_dir`` it is stored there under
+    :func:`srl.feature_cache.cache_key` and shared by every job whose frozen prefix and frames are the same.
     """
 
     #: False where the encoder input is not a fixed function of the frame (the DAE's noisy input).
@@ -32,7 +36,8 @@ class EncoderModule(L.LightningModule):
     def __init__(self, backbone: str = "cnn", state_dim: int = 3, freeze: int = 0, pretrained=False,
                  hidden: int = 512, normalize: str = "simple", image_size: int = 64, lr: float = 1e-3,
                  lr_decay: float = 0.0, weight_decay: float = 0.0, channels_last: bool = False,
-                 encoder_kwargs: dict | None = None, frozen_cache: str = "off", frozen_cache_mb: float = 1024.0):
+                 encoder_kwargs: dict | None = None, frozen_cache: str = "off", frozen_cache_mb: float = 1024.0,
+                 frozen_cache_dir: str | None = None):
         super().__init__()
         self.save_hyperparameters()
         self.encoder = build_encoder(backbone, state_dim=state_dim * self.outputs_per_dim, freeze=freeze,
@@ -47,9 +52,17 @@ class EncoderModule(L.LightningModule):
         return preprocess(frames_uint8.to(self.device), mode=self.hparams.normalize,
                           channels_last=bool(self.hparams.channels_last) and frames_uint8.ndim == 4)
 
+    def encode_batch(self, batch: dict) -> torch.Tensor:
+        """The states of a frames batch (``frames`` + the dataset indices in ``index``): from the frozen-prefix cache
+        where there is one, else through the whole encoder."""
+        self._stash(batch)
+        return self.encode(batch["frames"])
+
     def encode(self, frames_uint8: torch.Tensor) -> torch.Tensor:
         if self.feature_cache is not None and frames_uint8 is self._batch_frames:
             h = self.feature_cache.lookup(self._batch_ids, channels_last=bool(self.hparams.channels_last))
+            if not torch.is_autocast_enabled(h.device.type):  # bf16 outputs read outside training's autocast
+                h = h.float()
             return self.encoder.trainable_rest(h).float()
         return self.encoder(self.prepare(frames_uint8)).float()
 
@@ -72,12 +85,27 @@ class EncoderModule(L.LightningModule):
                 h = self.encoder.frozen_prefix(self.prepare(torch.from_numpy(np.array(frames[:1]))))
             use, why = decide(self.encoder, mode, len(frames), h[0].numel() * h.element_size(), budget)
         print(f"[srl-train] frozen-prefix cache: {why}")
-        if use:
-            with self.trainer.precision_plugin.forward_context():
+        if not use:
+            return
+        with self.trainer.precision_plugin.forward_context():
+            where = self._cache_path(data)
+            if where is None:
                 self.feature_cache = FrozenPrefixCache.build(self.encoder, frames, self.prepare)
+                return
+            self.feature_cache, loaded = FrozenPrefixCache.load_or_build(where, self.encoder, frames, self.prepare)
+        print(f"[srl-train] frozen-prefix cache: {'read from' if loaded else 'written to'} {where}")
+
+    def _cache_path(self, data):
+        """Where the frozen-prefix cache of ``data`` is stored (``frozen_cache_dir``), or None (memory only)."""
+        root = self.hparams.get("frozen_cache_dir")
+        checksum = ((data.meta or {}).get("checksums") or {}).get("frames.npy")
+        if not root or not checksum:
+            return None
+        settings = f"normalize={self.hparams.normalize}|precision={self.trainer.precision}"
+        return Path(root) / f"{type(self.encoder).__name__}-f{self.encoder.freeze}-{cache_key(self.encoder, checksum, settings)}.pt"
 
     def on_fit_end(self):
-        self.feature_cache, self._batch_frames, self._batch_ids = None, None, None
+        self._batch_frames, self._batch_ids = None, None
 
     def _stash(self, batch):
         ids = batch.get("frame_ids", batch.get("index")) if isinstance(batch, dict) else None

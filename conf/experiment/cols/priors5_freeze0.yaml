@@ -4,5 +4,5 @@ defaults:
   - override /method: priors
   - override /priors: five
 backbone:
-  freeze: 0
+  freeze: ${finetune_freeze}  # 0 (everything trains) but in profile=pretrained
 column: priors5_freeze0
