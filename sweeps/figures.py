@@ -12,6 +12,12 @@
 The results figure of a committed table, from its results.csv and the sweep definition of its table::
 
     python -m sweeps.figures docs/results/table2-cpu.csv        # -> docs/results/table2-cpu.png
+
+Profiles side by side (``compare_figure``: validation KNN-MSE ÷ floor of each profile's table and the paper's, one
+group of bars per column)::
+
+    python -m sweeps.figures --compare docs/results/table3-cpu.csv docs/results/table3-pretrained.csv \
+        --out docs/results/table3-compare.png
 """
 
 from __future__ import annotations
@@ -218,6 +224,52 @@ def results_figure(rows: list[dict], out: str | Path, order: list[str] | None = 
     return _save(fig, out)
 
 
+def compare_figure(tables: list[tuple[str, list[dict]]], out: str | Path, order: list[str] | None = None,
+                   paper: dict[str, float] | None = None, title: str = "") -> Path:
+    """One group of bars per column: the validation KNN-MSE ÷ floor (mean ± std, each seed a dot) of every
+    ``(name, results.csv rows)`` in ``tables`` (e.g. the CPU and the pretrained profile), then the paper's ratio.
+    A column missing from a table has no bar there."""
+    paper = paper or {}
+    per = [(name, ratios(rows)) for name, rows in tables]
+    present = list(dict.fromkeys(c for _, r in per for (c, split) in r if split == "val"))
+    columns = [c for c in (order or []) if c in present] + [c for c in present if c not in (order or [])]
+    columns = [c for c in columns if c != "ground_truth"]
+    bars = [*(name for name, _ in per), *(["paper"] if any(c in paper for c in columns) else [])]
+    width = 0.8 / max(1, len(bars))
+    fig, ax = plt.subplots(figsize=(max(7.0, 1.2 * len(columns) + 2), 4.8))
+    cmap = plt.get_cmap("tab10")
+    for i, name in enumerate(bars):
+        style = ({"color": "#d9d9d9", "hatch": "//", "edgecolor": "#555555"} if name == "paper"
+                 else {"color": cmap(i % 10)})
+        labelled = False
+        for x, col in enumerate(columns):
+            vals = [paper[col]] if name == "paper" and col in paper else dict(per).get(name, {}).get((col, "val"), [])
+            if not vals:
+                continue
+            pos = x - 0.4 + width * (i + 0.5)
+            mean = float(np.mean(vals))
+            std = float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0
+            ax.bar(pos, mean, width * 0.92, label=None if labelled else name, yerr=std if std else None,
+                   capsize=2, error_kw={"lw": 1}, **style)
+            labelled = True
+            if len(vals) > 1:
+                ax.plot([pos] * len(vals), vals, "k.", ms=3)
+            ax.text(pos, (mean + std) * 1.04, f"{mean:#.3g}".rstrip("."), ha="center", va="bottom", fontsize=6.5,
+                    rotation=90)
+    ax.axhline(1.0, color="black", lw=0.8, ls=":")
+    ax.set_yscale("log")
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(min(lo, 0.8), hi * 4)
+    ax.set_xticks(range(len(columns)), [label(c) for c in columns], fontsize=7.5)
+    ax.set_ylabel("KNN-MSE ÷ ground-truth floor (log; lower is better)")
+    ax.set_title((title + "\n" if title else "") + "validation split, mean ± std over seeds (dots: each seed); "
+                 "the paper: its training images", fontsize=9)
+    ax.legend(fontsize=8, loc="upper left", framealpha=0.85)
+    ax.grid(True, axis="y", which="both", alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, out)
+
+
 def sweep_figures(sweep_dir: str | Path, rows: list[dict], jobs: list[dict], order: list[str],
                   paper: dict[str, float], title: str = "") -> list[str]:
     """Both figures of a collected sweep; returns the paths written (no learning curve without any CSV)."""
@@ -239,12 +291,30 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m sweeps.figures", description="The results figure of a "
                                 "results.csv (our KNN-MSE ÷ floor beside the paper's); reads files only.")
     p.add_argument("results_csv", nargs="+", help="results.csv files (e.g. docs/results/table2-cpu.csv)")
+    p.add_argument("--compare", action="store_true", help="one figure of every results_csv side by side (the same "
+                   "table under several profiles: names from the file names, tableN-<name>.csv); needs --out")
     p.add_argument("--table", default=None, help="sweep definition giving the columns' paper methods "
                    "(default: tableN from a 'tableN' in the file name)")
     p.add_argument("--out", default=None, help="output PNG (one input only; default: the CSV's path as .png)")
     args = p.parse_args(argv)
-    if args.out and len(args.results_csv) > 1:
-        p.error("--out needs a single results_csv")
+    if args.out and len(args.results_csv) > 1 and not args.compare:
+        p.error("--out needs a single results_csv (or --compare)")
+    if args.compare and not args.out:
+        p.error("--compare needs --out")
+    missing = [n for n in args.results_csv if not Path(n).is_file()]
+    if missing:
+        p.error(f"{missing[0]}: no such file")
+    if args.compare:
+        m = re.search(r"table(\d+)", Path(args.results_csv[0]).name)
+        definition = args.table or (f"table{m.group(1)}" if m else None)
+        d = yaml.safe_load((SWEEPS / f"{definition}.yaml").read_text()) if definition else {}
+        columns = [c if isinstance(c, dict) else {"column": c, "paper": c} for c in d.get("columns", [])]
+        tables = [(re.sub(r"^table\d+-", "", Path(n).stem), _read_rows(Path(n))) for n in args.results_csv]
+        title = f"paper table {d['table']}, {d.get('dataset', '')}" if d.get("table") else ""
+        out = compare_figure(tables, args.out, [c["column"] for c in columns],
+                             paper_ratios(load_paper(), d.get("table"), columns), title)
+        print(f"[sweeps.figures] wrote {out}", file=sys.stderr)
+        return 0
 
     for name in args.results_csv:
         path = Path(name)

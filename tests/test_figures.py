@@ -124,3 +124,23 @@ def test_cli_draws_a_committed_table_without_heavy_imports(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         figures.main([str(tmp_path / "missing.csv")])
     assert e.value.code == 2 and "missing.csv: no such file" in capsys.readouterr().err
+
+
+def test_compare_draws_profiles_side_by_side(tmp_path, capsys):
+    """Two profiles of one table: a bar per profile and column; a column only one profile has still appears."""
+    src = (ROOT / "docs" / "results" / "table2-cpu.csv").read_text().splitlines()
+    header, body = src[0], src[1:]
+    (tmp_path / "table2-cpu.csv").write_text("\n".join([header, *body]) + "\n")
+    col = header.split(",").index("column")
+    other = [line for line in body if line.split(",")[col] in ("priors5_freeze3", "supervised")]
+    (tmp_path / "table2-pretrained.csv").write_text("\n".join([header, *other]) + "\n")
+    out = tmp_path / "table2-compare.png"
+    assert figures.main(["--compare", str(tmp_path / "table2-cpu.csv"), str(tmp_path / "table2-pretrained.csv"),
+                         "--out", str(out)]) == 0
+    _is_png(out)
+    rows = {name: figures._read_rows(tmp_path / f"table2-{name}.csv") for name in ("cpu", "pretrained")}
+    fig_path = figures.compare_figure(list(rows.items()), tmp_path / "direct.png", ["supervised", "priors5_freeze3"])
+    _is_png(fig_path)
+    with pytest.raises(SystemExit) as e:
+        figures.main(["--compare", str(tmp_path / "table2-cpu.csv")])
+    assert e.value.code == 2 and "--compare needs --out" in capsys.readouterr().err

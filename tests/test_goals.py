@@ -29,3 +29,19 @@ def test_table2_ordering_and_baselines(tmp_path, results_script):
     cells[("priors5_freeze3", "knn_mse_ratio")] = [2.4, 3.0]
     _write(tmp_path / "table2-cpu.csv", cells)
     assert [ok for ok, line in results_script("goals").check(tmp_path) if "supervised < five" in line] == [False]
+
+
+def test_pretrained_profile_goals(tmp_path, results_script):
+    """profile=pretrained: the same goals on table3-pretrained.csv, plus five priors below the CPU profile's and
+    below pretrained_pca."""
+    _write(tmp_path / "table3-cpu.csv", {("priors5_freeze3", "knn_mse_ratio"): [11.0, 12.0]})
+    _write(tmp_path / "table3-pretrained.csv", {("priors5_freeze3", "knn_mse_ratio"): [13.0, 14.0],
+                                               ("pretrained_pca", "knn_mse_ratio"): [30.0, 30.0],
+                                               ("supervised", "knn_mse_ratio"): [4.0, 4.0]})
+    goals = results_script("goals")
+    lines = goals.check(tmp_path, "pretrained")
+    assert [ok for ok, line in lines if "below the cpu profile's" in line] == [False]  # 13.5 vs 11.5
+    assert [ok for ok, line in lines if "below pretrained_pca" in line] == [True]
+    assert [ok for ok, line in lines if "within 1.5 × supervised" in line] == [False]  # 13.5 > 6
+    assert not [line for line in goals.check(tmp_path) if "pretrained_pca" in line]  # the cpu tables alone
+    assert goals.main([str(tmp_path), "--profile", "pretrained"]) == 0

@@ -1,9 +1,12 @@
 """Check issue #8's goals against the committed result tables (validation split, KNN-MSE ÷ floor).
 
     python docs/results/goals.py [docs/results]        # prints one line per goal: met / NOT met, with the numbers
+    python docs/results/goals.py docs/results --profile pretrained   # the same goals on table{N}-pretrained.csv,
+                                                    # and issue #18's: five priors below the CPU profile's and below
+                                                    # pretrained_pca
 
-Reads only ``table{1,2,3,4}-cpu.csv`` (the collector's long format). No goal is tuned here: each line states
-the numbers it compared.
+Reads only ``table{1,2,3,4}-<profile>.csv`` (the collector's long format; profile cpu by default). No goal is tuned
+here: each line states the numbers it compared.
 """
 
 from __future__ import annotations
@@ -43,8 +46,13 @@ def every(a, b):
     return bool(seeds) and all(a[s] < b[s] for s in seeds)
 
 
-def check(folder: Path) -> list[tuple[bool, str]]:
-    t = {n: load(folder / f"table{n}-cpu.csv") for n in (1, 2, 3, 4) if (folder / f"table{n}-cpu.csv").exists()}
+def tables(folder: Path, profile: str) -> dict:
+    return {n: load(folder / f"table{n}-{profile}.csv") for n in (1, 2, 3, 4)
+            if (folder / f"table{n}-{profile}.csv").exists()}
+
+
+def check(folder: Path, profile: str = "cpu") -> list[tuple[bool, str]]:
+    t = tables(folder, profile)
     res = []
     if 3 in t:
         p5, p4, ae, sup = (ratio(t[3], c) for c in ("priors5_freeze3", "priors4_freeze3", "autoencoder", "supervised"))
@@ -83,12 +91,41 @@ def check(folder: Path) -> list[tuple[bool, str]]:
             for c in priors:
                 m = mean(ratio(t[n], c))
                 res.append((m < bar, f"T{n}: {c} mean {m:.2f} below {base} {bar:.2f}"))
+    if profile != "cpu":
+        res += pretrained_goals(t, tables(folder, "cpu"), profile)
+    return res
+
+
+def pretrained_goals(t: dict, cpu: dict, profile: str) -> list[tuple[bool, str]]:
+    """Issue #18: five priors under ``profile`` below five priors under the CPU profile (tables 3 and 4) and below
+    ``pretrained_pca`` (datasets 2-4)."""
+    res = []
+    five = {3: "priors5_freeze3", 4: "priors5_ref_button"}
+    for n, col in five.items():
+        if n in t and n in cpu and ratio(t[n], col) and ratio(cpu[n], col):
+            a, b = ratio(t[n], col), ratio(cpu[n], col)
+            res.append((mean(a) < mean(b), f"T{n}: {col} under {profile} mean {mean(a):.2f} below the cpu profile's "
+                                           f"{mean(b):.2f} (per seed {fmt(a)} vs {fmt(b)})"))
+    for n in (2, 3, 4):
+        if n not in t or not ratio(t[n], "pretrained_pca"):
+            continue
+        col = five.get(n, "priors5_freeze3")
+        a, bar = ratio(t[n], col), mean(ratio(t[n], "pretrained_pca"))
+        if a:
+            res.append((mean(a) < bar, f"T{n}: {col} mean {mean(a):.2f} below pretrained_pca {bar:.2f}"))
     return res
 
 
 def main(argv=None) -> int:
-    folder = Path((argv or sys.argv[1:] or ["docs/results"])[0])
-    res = check(folder)
+    import argparse
+    p = argparse.ArgumentParser(prog="python docs/results/goals.py", description=__doc__.splitlines()[0])
+    p.add_argument("folder", nargs="?", default="docs/results")
+    p.add_argument("--profile", default="cpu", help="which tables: table{N}-<profile>.csv (default cpu)")
+    args = p.parse_args(sys.argv[1:] if argv is None else argv)
+    folder = Path(args.folder)
+    if not tables(folder, args.profile):
+        p.error(f"{folder}: no table{{1,2,3,4}}-{args.profile}.csv")
+    res = check(folder, args.profile)
     for ok, line in res:
         print(("met      " if ok else "NOT met  ") + line)
     print(f"\n{sum(ok for ok, _ in res)} of {len(res)} goals met")
