@@ -52,13 +52,22 @@ class PretrainedPCA:
         return np.concatenate(out)
 
     def fit(self, frames, train_index) -> PretrainedPCA:
-        """Fit the PCA on the features of ``frames[train_index]`` (the training frames only)."""
+        """Fit the PCA on the features of ``frames[train_index]`` (the training frames only). The features of every
+        frame are computed once here and kept: :meth:`encode_batch` on a batch of the same dataset reads them."""
         idx = np.asarray(train_index, dtype=np.int64)
-        self.pca.fit(self.features(np.asarray(frames[idx]) if not isinstance(frames, torch.Tensor) else frames[idx]))
+        self._features = self.features(frames)
+        self.pca.fit(self._features[idx])
         return self
 
     def eval(self) -> PretrainedPCA:
         return self
+
+    def encode_batch(self, batch: dict) -> torch.Tensor:
+        """A frames batch of the fitted dataset (``frames`` + its indices in ``index``): from the kept features."""
+        kept, ids = getattr(self, "_features", None), batch.get("index")
+        if kept is None or ids is None:
+            return self.encode(batch["frames"])
+        return torch.from_numpy(self.pca.transform(kept[np.asarray(ids, dtype=np.int64)]))
 
     def encode(self, frames) -> torch.Tensor:
         return torch.from_numpy(self.pca.transform(self.features(frames)))

@@ -26,6 +26,9 @@ def test_features_are_the_frozen_imagenet_trunk_and_pca_uses_training_frames_onl
     z = rep.encode(torch.from_numpy(frames)).numpy()
     assert z.shape == (12, 2)
     np.testing.assert_allclose(z[train].mean(0), 0.0, atol=1e-3)  # centred on the training frames' features
+    # the kept features of the fitted frames give the same states as encoding the frames again
+    batch = {"frames": torch.from_numpy(frames[[3, 10]]), "index": torch.tensor([3, 10])}
+    np.testing.assert_allclose(rep.encode_batch(batch).numpy(), z[[3, 10]], rtol=1e-4, atol=1e-4)
     other = frames.copy()
     other[8:] = 255 - other[8:]  # the validation frames do not move the fit
     np.testing.assert_allclose(PretrainedPCA(state_dim=2).fit(other, train).pca.mean, rep.pca.mean, atol=1e-5)
