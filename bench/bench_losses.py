@@ -36,6 +36,8 @@ from srl.build import resolve_precision  # noqa: E402
 #: row label -> the overrides added to the five priors
 ADDED = {"five priors": [], "+ inverse": ["priors.weights.inverse=1"], "+ forward": ["priors.weights.forward=1"],
          "+ reward": ["priors.weights.reward=1"], "+ reconstruction": ["priors.weights.reconstruction=1"],
+         "+ reconstruction of 8 frames": ["priors.weights.reconstruction=1", "priors.reconstruction_frames=8"],
+         "+ reconstruction of 16 frames": ["priors.weights.reconstruction=1", "priors.reconstruction_frames=16"],
          "+ inverse + forward + reward": ["priors.weights.inverse=1", "priors.weights.forward=1",
                                           "priors.weights.reward=1"]}
 BASE = ["priors=five", "backbone=cnn", "image_size=64", "batch_size=64"]
@@ -57,8 +59,8 @@ def train_step(module, opt, batch, autocast: bool) -> float:
     with torch.autocast("cpu", dtype=torch.bfloat16, enabled=autocast):
         pairs = module.batch_pairs(batch)
         s_all = module.encode(batch["frames"])
-        frames = module.prepare(batch["frames"]) if module.needs_frames else None
-        losses, _ = module.prior_losses(s_all, batch, pairs, frames)
+        frames, rows = module.frame_targets(batch["frames"])
+        losses, _ = module.prior_losses(s_all, batch, pairs, frames, rows)
         loss = sum(module.weights[k] * v for k, v in losses.items() if module.weights.get(k))
     loss.backward()
     opt.step()

@@ -188,7 +188,8 @@ class StepStates:
     ``causality`` index transitions; ``reference``, ``reference_cross`` and ``episode`` (+ ``episode_same``)
     index distinct frames). The model losses read the transitions' ``action`` [B, A], ``action_id`` [B] (−1 for
     continuous actions) and ``reward_next`` [B] (the reward at t+1), and ``frames`` [F, C, H, W] (the distinct
-    frames, normalised as the encoder's input; given only when an enabled loss needs ``"frames"``)."""
+    frames, normalised as the encoder's input; given only when an enabled loss needs ``"frames"``; ``frame_rows`` [K]
+    says which rows of ``s_all`` they are when only K of the F frames are given, None when all are, in order)."""
 
     s_all: Tensor
     s: Tensor
@@ -198,6 +199,7 @@ class StepStates:
     action_id: Tensor | None = None
     reward_next: Tensor | None = None
     frames: Tensor | None = None
+    frame_rows: Tensor | None = None
 
     @property
     def s1(self) -> Tensor:
@@ -403,5 +405,6 @@ def _reward(x: StepStates, head: M.RewardModel) -> tuple[Tensor, dict[str, Tenso
 @register_prior("reconstruction", head=lambda ctx: ConvDecoder(ctx.state_dim, ctx.image_size), needs=("frames",))
 def _reconstruction(x: StepStates, head: ConvDecoder) -> Tensor:
     """Autoencoder: each distinct frame of the step decoded from its state (5 transposed convolutions, as
-    ``method=autoencoder``'s decoder, no input noise), MSE to the normalised frame."""
-    return M.reconstruction_mse(head(x.s_all), x.frames)
+    ``method=autoencoder``'s decoder, no input noise), MSE to the normalised frame; with
+    ``priors.reconstruction_frames`` a random subset of them (``frame_rows``)."""
+    return M.reconstruction_mse(head(x.s_all if x.frame_rows is None else x.s_all[x.frame_rows]), x.frames)

@@ -100,6 +100,8 @@ def test_bad_combinations_are_one_line(tmp_path):
         (["experiment=cols/split_ae_inverse_reward", "state_dim=5"], "priors.split: expected a mapping"),
         (["experiment=cols/inverse", "priors.weights.inverse=-1"], "priors.weights.inverse: weights must be >= 0"),
         (["experiment=cols/vae", "method.beta=-2"], "method.beta: must be >= 0"),
+        (["experiment=cols/split_ae_inverse_reward", "priors.reconstruction_frames=0"],
+         "priors.reconstruction_frames: expected null or an integer >= 1"),
     ]
     for overrides, message in cases:
         with pytest.raises(ConfigError) as info:
@@ -112,3 +114,30 @@ def test_inverse_model_on_a_dataset_without_actions(tmp_path):
     with pytest.raises(ConfigError) as info:
         run(compose_train(["experiment=cols/inverse", f"dataset.dir={data}", "state_dim=2", *FAST], tmp_path / "r"))
     assert user_error_message(info.value) == "priors.weights.inverse: needs actions; this dataset has none"
+
+
+def test_reconstruction_of_a_subset_of_the_frames(synthetic_dir, tmp_path):
+    """priors.reconstruction_frames=K: the decoder sees K of the step's distinct frames, and the loss is the MSE of
+    exactly those rows against exactly those frames; null decodes them all."""
+    from srl.data import SRLDataModule
+    from srl.model_losses import reconstruction_mse
+
+    dm = SRLDataModule(path=str(synthetic_dir), batch_size=16, groups_per_batch=2, seed=0)
+    dm.setup("fit")
+    batch = next(iter(dm.train_dataloader()))
+    n = len(batch["frames"])
+    for k, want in ((None, n), (5, 5), (10 * n, n)):
+        torch.manual_seed(0)
+        m = PriorsModule(weights={"reconstruction": 1.0}, state_dim=2, reconstruction_frames=k)
+        seen = []
+        m.head("reconstruction").register_forward_hook(lambda mod, inp, out: seen.append(inp[0].shape[0]))
+        frames, rows = m.frame_targets(batch["frames"])
+        assert len(frames) == want and (rows is None) == (want == n)
+        s_all = m.encode(batch["frames"])
+        losses, _ = m.prior_losses(s_all, batch, {}, frames, rows)
+        assert seen == [want]
+        picked = s_all if rows is None else s_all[rows]
+        target = m.prepare(batch["frames"] if rows is None else batch["frames"][rows])
+        torch.testing.assert_close(losses["reconstruction"], reconstruction_mse(m.head("reconstruction")(picked), target))
+    with pytest.raises(ValueError, match="priors.reconstruction_frames"):
+        PriorsModule(weights={"reconstruction": 1.0}, state_dim=2, reconstruction_frames=0)

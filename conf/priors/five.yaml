@@ -15,6 +15,8 @@ weights:
   forward: 0.0          # forward model: s_t+1 - s_t from (s_t, a_t), MSE
   reward: 0.0           # reward model: the class of the reward at t+1 from (s_t, s_t+1), cross-entropy
   reconstruction: 0.0   # autoencoder: each frame decoded from its state (the DAE's decoder, no noise), MSE
+reconstruction_frames: null  # frames the reconstruction decodes per step: null = every distinct frame of the step;
+                             # N = a random N of them (the same mean in expectation, a fraction of the decoder's cost)
 reference:
   mode: adhoc          # adhoc: the dataset's reference point named by dataset.reference; random: a random training state
   tolerance: null      # per-axis tolerance override (list); null: the preset's dataset.reference_tolerance, else the dataset.json one

@@ -34,7 +34,8 @@ class PriorsModule(EncoderModule):
     def __init__(self, weights: dict, action_match: str = "exact", action_precision: float = 0.05,
                  action_tolerance: float = 0.95, cross_episode_only: bool = False,
                  reference_point=None, reference_tolerance=None, split: dict | None = None, action_dim: int = 0,
-                 n_actions: int = 0, reward_values: list | None = None, **kw):
+                 n_actions: int = 0, reward_values: list | None = None, reconstruction_frames: int | None = None,
+                 **kw):
         super().__init__(**kw)
         self.save_hyperparameters()
         self.weights = check_weights(weights)
@@ -52,6 +53,10 @@ class PriorsModule(EncoderModule):
         self.enabled = [name for name, w in self.weights.items() if w > 0]
         self.needed_pairs = {p for name in self.enabled for p in PRIORS[name].pairs}
         self.needs_frames = any("frames" in PRIORS[name].needs for name in self.enabled)
+        if reconstruction_frames is not None and (isinstance(reconstruction_frames, bool)
+                                                  or int(reconstruction_frames) != reconstruction_frames
+                                                  or reconstruction_frames < 1):
+            raise ValueError(f"priors.reconstruction_frames: expected null or an integer >= 1, got {reconstruction_frames!r}")
         # the learnt parts of the enabled priors (the episode prior's discriminator, the model losses' heads), each
         # sized to the state it reads, optimised with the encoder (configure_optimizers takes every parameter)
         self.prior_heads = torch.nn.ModuleDict({
@@ -83,13 +88,15 @@ class PriorsModule(EncoderModule):
             out["episode"], out["episode_same"] = P.episode_pairs(frame_ep)  # [P, 2] pairs, [P] bool labels
         return out
 
-    def prior_losses(self, s_all: torch.Tensor, batch, pairs: dict, frames: torch.Tensor | None = None
-                     ) -> tuple[dict[str, torch.Tensor], dict]:
+    def prior_losses(self, s_all: torch.Tensor, batch, pairs: dict, frames: torch.Tensor | None = None,
+                     frame_rows: torch.Tensor | None = None) -> tuple[dict[str, torch.Tensor], dict]:
         """{prior: loss} over every registered prior (0 for the disabled ones), and the priors' extra logs.
-        ``frames``: the step's distinct frames, normalised (for the losses that need them)."""
+        ``frames``: the step's distinct frames, normalised (for the losses that need them); ``frame_rows``: which
+        rows of ``s_all`` they are, when only a subset is given (None: all, in order)."""
         s, s1 = s_all[batch["idx_t"]], s_all[batch["idx_t1"]]
         states = StepStates(s_all=s_all, s=s, ds=s1 - s, pairs=pairs, action=batch.get("action"),
-                            action_id=batch.get("action_id"), reward_next=batch.get("reward_next"), frames=frames)
+                            action_id=batch.get("action_id"), reward_next=batch.get("reward_next"), frames=frames,
+                            frame_rows=frame_rows)
         zero, losses, logs = s_all.sum() * 0.0, {}, {}
         for name, prior in PRIORS.items():
             if not self.weights.get(name):
@@ -101,11 +108,23 @@ class PriorsModule(EncoderModule):
             logs.update(extra)
         return losses, logs
 
+    def frame_targets(self, frames_uint8: torch.Tensor) -> tuple[torch.Tensor | None, torch.Tensor | None]:
+        """The reconstruction's targets (the step's distinct frames, normalised) and which of them they are: every
+        frame, or a random ``reconstruction_frames`` of them (an unbiased estimate of the same mean, at a fraction
+        of the decoder's cost). (None, None) when no enabled loss needs frames."""
+        if not self.needs_frames:
+            return None, None
+        k = self.hparams.get("reconstruction_frames")
+        if k is None or int(k) >= len(frames_uint8):
+            return self.prepare(frames_uint8), None
+        rows = torch.randperm(len(frames_uint8), device=frames_uint8.device)[:int(k)]
+        return self.prepare(frames_uint8[rows]), rows
+
     def training_step(self, batch, batch_idx):
         pairs = self.batch_pairs(batch)
         s_all = self.encode(batch["frames"])  # each distinct frame of the step encoded once
-        frames = self.prepare(batch["frames"]) if self.needs_frames else None  # the reconstruction's target
-        losses, logs = self.prior_losses(s_all, batch, pairs, frames)
+        frames, rows = self.frame_targets(batch["frames"])
+        losses, logs = self.prior_losses(s_all, batch, pairs, frames, rows)
         loss = sum(self.weights.get(k, 0.0) * v for k, v in losses.items())
         bs = len(batch["idx_t"])
         self.log("train/loss", loss, prog_bar=True, batch_size=bs)
@@ -145,7 +164,7 @@ def _build(cfg, dm, encoder: dict) -> PriorsModule:
         cross_episode_only=bool(cfg.priors.cross_episode_only),
         reference_point=None if ref is None else ref.point.tolist(),
         reference_tolerance=None if ref is None else ref.tolerance.tolist(), split=_split(cfg), **data_context(dm),
-        **encoder)
+        reconstruction_frames=cfg.priors.get("reconstruction_frames"), **encoder)
 
 
 def _check(cfg) -> None:
@@ -157,6 +176,9 @@ def _check(cfg) -> None:
     except Exception as e:  # noqa: BLE001 (an interpolation that does not resolve, e.g. no split for this state_dim)
         raise ValueError(f"priors.split: {type(e).__name__}: {str(e).splitlines()[0]}") from None
     check_split(split, weights, int(cfg.state_dim))
+    k = cfg.priors.get("reconstruction_frames")
+    if k is not None and (isinstance(k, bool) or not isinstance(k, int) or k < 1):
+        raise ValueError(f"priors.reconstruction_frames: expected null or an integer >= 1, got {k!r}")
 
 
 def _check_data(cfg, dm) -> None:
