@@ -151,10 +151,10 @@ def _flat(x, prefix: str = "") -> dict:
 
 def config_diff(old: dict, new: dict) -> list[str]:
     """The keys whose values differ between two job configs (unresolved, as Hydra saves them), ``key: old ->
-    new``; the keys of ``IGNORED_KEYS`` are left out."""
+    new``; the keys of ``IGNORED_KEYS`` are left out. A key absent on one side and null on the other is no change
+    (a key added with a null default keeps the behaviour the code had without it)."""
     a, b = _flat(old), _flat(new)
-    keys = sorted(k for k in set(a) | set(b) if a.get(k, "<absent>") != b.get(k, "<absent>")
-                  and k.split(".")[0] not in IGNORED_KEYS)
+    keys = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k) and k.split(".")[0] not in IGNORED_KEYS)
     return [f"{k}: {a.get(k, '<absent>')} -> {b.get(k, '<absent>')}" for k in keys]
 
 

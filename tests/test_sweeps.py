@@ -512,3 +512,13 @@ def test_status_of_50_jobs_reads_files_only_and_is_fast(tmp_path):
     assert sum("restarts (no checkpoint)" in x for x in out) == 5
     # 30 jobs to go at 60 s each, 2 at a time (the running ones have run for a moment): about 15 min
     assert out[-2].startswith("[status] about 15 min left (30 jobs to go, 2 at a time; 60 s a job"), out[-2]
+
+
+def test_config_diff_treats_an_added_null_key_as_no_change():
+    from sweeps.run import config_diff
+    old = {"lr": 0.001, "priors": {"weights": {"temporal": 1.0}}}
+    assert config_diff(old, {**old, "priors": {"weights": {"temporal": 1.0}, "reconstruction_frames": None}}) == []
+    assert config_diff(old, {**old, "priors": {"weights": {"temporal": 1.0}, "reconstruction_frames": 8}}) == [
+        "priors.reconstruction_frames: <absent> -> 8"]
+    assert config_diff({**old, "x": None}, old) == []
+    assert config_diff(old, {**old, "lr": 0.002}) == ["lr: 0.001 -> 0.002"]
