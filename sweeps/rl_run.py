@@ -12,7 +12,7 @@ Options (``key=value``; anything else is an srl-rl Hydra override given to every
   reuse=DIR         a results sweep folder of the representations' sweep (``python -m sweeps.run table2``):
                     the learned columns' encoders are its srl-train runs of the same seed; refused (exit 2)
                     when a needed (column, seed) has no ok run there
-  profile=cpu       stage 1's profile (without reuse)
+  profile=cpu       stage 1's profile (without reuse; default: the definition's representations.profile, else cpu)
   jobs=N            srl-rl jobs at once (default: the definition's ``jobs``, else 1; each job runs n_envs=2 env
                     processes, and two jobs fill the cores while the other one's PPO update runs)
   data_root=DIR     where stage 1's datasets live
@@ -276,7 +276,8 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
     write()
     say(f"{d['name']} (env {d['env']}): {len(columns)} columns x {len(seeds)} seeds = {len(expected)} srl-rl jobs "
         f"of {total} steps, {jobs} at a time; folder {sweep_dir}")
-    stage1 = stage1_command(d, reps, needed, opts.get("profile", "cpu"), opts.get("data_root")) if needed else []
+    stage1 = stage1_command(d, reps, needed, opts.get("profile", d["representations"].get("profile", "cpu")),
+                            opts.get("data_root")) if needed else []
     if needed:
         say(f"representations ({', '.join(f'{c} s{s}' for c, s in needed)}): "
             + (f"reused from {reps}" if opts.get("reuse") else
