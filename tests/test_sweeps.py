@@ -54,12 +54,12 @@ def _csv(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-@pytest.mark.parametrize("profile,partial", [("cpu", 1), ("paper", 3), ("pretrained", 18)])
-def test_every_column_composes(profile, partial, tmp_path):
+@pytest.mark.parametrize("profile,partial,finetune", [("cpu", 1, 0), ("paper", 3, 0), ("pretrained", 18, 17)])
+def test_every_column_composes(profile, partial, finetune, tmp_path):
     for col in COLS:
         cfg = compose_train([f"experiment=cols/{col}", f"profile={profile}", "dataset=colorful75"], tmp_path)
         assert cfg.column == col
-        freeze = {"ground_truth": cfg.backbone.freeze, "priors5_freeze0": 0, "pixels": cfg.backbone.freeze,
+        freeze = {"ground_truth": cfg.backbone.freeze, "priors5_freeze0": finetune, "pixels": cfg.backbone.freeze,
                   "pca": cfg.backbone.freeze, "pretrained_pca": cfg.backbone.freeze}.get(col, partial)
         assert cfg.backbone.freeze == freeze, col
         # srl-zoo's model losses are entries of the priors' registry (priors.weights.*); the VAE is its own method
