@@ -45,3 +45,29 @@ def test_pretrained_profile_goals(tmp_path, results_script):
     assert [ok for ok, line in lines if "within 1.5 × supervised" in line] == [False]  # 13.5 > 6
     assert not [line for line in goals.check(tmp_path) if "pretrained_pca" in line]  # the cpu tables alone
     assert goals.main([str(tmp_path), "--profile", "pretrained"]) == 0
+
+
+def test_rl_correlation_ranks_and_pairs(tmp_path, results_script):
+    """Spearman's rho with ties; the RL columns paired with the same representation's table-2 metrics."""
+    rc = results_script("rl_correlation")
+    assert rc.ranks([3.0, 1.0, 3.0, 2.0]) == [3.5, 1.0, 3.5, 2.0]
+    assert rc.spearman([1, 2, 3, 4], [10, 20, 30, 40]) == 1.0
+    assert rc.spearman([1, 2, 3, 4], [4, 3, 2, 1]) == -1.0
+    assert rc.spearman([1, 2], [1, 2]) != rc.spearman([1, 2], [1, 2])  # NaN under 3 pairs
+    with open(tmp_path / "rl-table2.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["column", "seed", "split", "metric", "value"])
+        for col, sr in (("priors5", 0.8), ("autoencoder", 0.9), ("inverse", 0.5), ("pixels", 0.0),
+                        ("priors5_pretrained", 0.7)):
+            for seed in (0, 1):
+                w.writerow([col, seed, "eval", "success_rate", sr])
+    _write(tmp_path / "table2-cpu.csv", {("priors5_freeze3", "knn_mse_ratio"): [2.0, 2.0],
+                                         ("autoencoder", "knn_mse_ratio"): [8.0, 8.0],
+                                         ("inverse", "knn_mse_ratio"): [40.0, 40.0],
+                                         ("pixels", "knn_mse_ratio"): [7.0, 7.0]})
+    _write(tmp_path / "table2-pretrained.csv", {("priors5_freeze3", "knn_mse_ratio"): [5.0, 5.0]})
+    table, left_out = rc.pairs(tmp_path)
+    assert table["knn_mse_ratio"] == {"priors5": (2.0, 0.8), "autoencoder": (8.0, 0.9), "inverse": (40.0, 0.5),
+                                      "priors5_pretrained": (5.0, 0.7)}
+    assert left_out == ["pixels"]  # the RL pixels column is the policy's own CNN, not the table's raw image
+    assert rc.main([str(tmp_path)]) == 0

@@ -1,0 +1,117 @@
+"""How well does each state metric predict RL success? A rank correlation over the RL table's columns (issue 19).
+
+    python docs/results/rl_correlation.py [docs/results]
+
+For every RL column whose observation is a learned (or the true) state, the mean RL success rate over its seeds
+(``rl-table2.csv``) is paired with the mean of each state metric of the same representation on dataset 2's
+validation split, over the same seeds (``table2-cpu.csv``; ``table2-pretrained.csv`` for the ``*_pretrained``
+columns). Spearman's rank correlation (average ranks for ties) over those columns is printed per metric with the
+number of columns it rests on. Columns with no state metric of the same representation (``pixels``: the policy's own
+CNN on the frame; ``random``: a random encoder not in the tables) are left out and named. Nothing is tuned here.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import statistics
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+#: the state metrics compared (metrics.json keys); "lower" ones are better when small
+METRICS = {"knn_mse_ratio": "lower", "nieqa_local": "lower", "nieqa_global": "lower", "gt_corr_mean": "higher",
+           "linear_probe_r2": "higher", "seq_cluster_ratio": "lower"}
+#: RL column -> (table-2 profile, table-2 column) of the same representation; other columns train under their name
+SOURCES = {"ground_truth": ("cpu", "ground_truth"), "priors5": ("cpu", "priors5_freeze3"),
+           "autoencoder": ("cpu", "autoencoder"), "priors5_pretrained": ("pretrained", "priors5_freeze3"),
+           "autoencoder_pretrained": ("pretrained", "autoencoder")}
+NO_STATE_METRIC = ("pixels", "random")
+
+
+def _load(path: Path, split: str | None) -> dict:
+    """{(column, metric): {seed: value}} (rows of ``split`` only, when given)."""
+    out: dict = defaultdict(dict)
+    if not path.exists():
+        return out
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            if split is None or r["split"] == split:
+                out[(r["column"], r["metric"])][int(r["seed"])] = float(r["value"])
+    return out
+
+
+def ranks(xs: list[float]) -> list[float]:
+    """1-based ranks, ties given their average rank."""
+    order = sorted(range(len(xs)), key=lambda i: xs[i])
+    out = [0.0] * len(xs)
+    i = 0
+    while i < len(order):
+        j = i
+        while j + 1 < len(order) and xs[order[j + 1]] == xs[order[i]]:
+            j += 1
+        for k in range(i, j + 1):
+            out[order[k]] = (i + j) / 2 + 1
+        i = j + 1
+    return out
+
+
+def spearman(a: list[float], b: list[float]) -> float:
+    """Spearman's rho: Pearson's correlation of the ranks; NaN with fewer than 3 pairs or a constant side."""
+    if len(a) != len(b) or len(a) < 3:
+        return float("nan")
+    ra, rb = ranks(a), ranks(b)
+    ma, mb = statistics.fmean(ra), statistics.fmean(rb)
+    num = sum((x - ma) * (y - mb) for x, y in zip(ra, rb))
+    den = math.sqrt(sum((x - ma) ** 2 for x in ra) * sum((y - mb) ** 2 for y in rb))
+    return num / den if den else float("nan")
+
+
+def pairs(folder: Path) -> tuple[dict[str, dict[str, tuple[float, float]]], list[str]]:
+    """{metric: {RL column: (mean state metric, mean success rate)}} over the seeds both have, and the RL columns
+    left out (no state metric of the same representation)."""
+    rl = _load(folder / "rl-table2.csv", None)
+    tables = {p: _load(folder / f"table2-{p}.csv", "val") for p in ("cpu", "pretrained")}
+    columns = list(dict.fromkeys(c for c, m in rl if m == "success_rate"))
+    out: dict = {m: {} for m in METRICS}
+    left_out = []
+    for col in columns:
+        if col in NO_STATE_METRIC:
+            left_out.append(col)
+            continue
+        profile, source = SOURCES.get(col, ("cpu", col))
+        success = rl[(col, "success_rate")]
+        used = False
+        for metric in METRICS:
+            values = tables[profile].get((source, metric), {})
+            if metric == "linear_probe_r2" and source == "ground_truth" and not values:
+                values = {s: 1.0 for s in success}
+            seeds = sorted(set(values) & set(success))
+            if seeds:
+                out[metric][col] = (statistics.fmean(values[s] for s in seeds),
+                                    statistics.fmean(success[s] for s in seeds))
+                used = True
+        if not used:
+            left_out.append(col)
+    return out, left_out
+
+
+def main(argv=None) -> int:
+    folder = Path((argv if argv is not None else sys.argv[1:] or ["docs/results"])[0])
+    if not (folder / "rl-table2.csv").exists():
+        print(f"{folder}: no rl-table2.csv", file=sys.stderr)
+        return 2
+    table, left_out = pairs(folder)
+    for metric, better in METRICS.items():
+        cols = table[metric]
+        rho = spearman([v[0] for v in cols.values()], [v[1] for v in cols.values()])
+        sign = "negative" if better == "lower" else "positive"
+        print(f"{metric:<18} Spearman rho {rho:+.2f} over {len(cols)} columns "
+              f"(a good predictor is {sign}): " + ", ".join(f"{c} {m:.3g}/{s:.2f}" for c, (m, s) in cols.items()))
+    if left_out:
+        print(f"left out (no state metric of the same representation): {', '.join(left_out)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
