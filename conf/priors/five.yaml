@@ -15,8 +15,9 @@ weights:
   forward: 0.0          # forward model: s_t+1 - s_t from (s_t, a_t), MSE
   reward: 0.0           # reward model: the class of the reward at t+1 from (s_t, s_t+1), cross-entropy
   reconstruction: 0.0   # autoencoder: each frame decoded from its state (the DAE's decoder, no noise), MSE
-reconstruction_frames: null  # frames the reconstruction decodes per step: null = every distinct frame of the step;
-                             # N = a random N of them (the same mean in expectation, a fraction of the decoder's cost)
+reconstruction_frames: 8     # frames the reconstruction decodes per step: a random 8 of the step's ~120 distinct
+                             # frames (the same mean in expectation; +22 % of a five-prior step instead of +156 %,
+                             # docs/benchmarks.md 8); null = every frame. Chosen on development seed 100 (docs/results)
 reference:
   mode: adhoc          # adhoc: the dataset's reference point named by dataset.reference; random: a random training state
   tolerance: null      # per-axis tolerance override (list); null: the preset's dataset.reference_tolerance, else the dataset.json one
