@@ -48,7 +48,8 @@ def cache_key(encoder: nn.Module, frames_checksum: str, settings: str) -> str:
     dataset's sha256 of frames.npy), every parameter and buffer of the frozen modules (name, shape, dtype, bytes),
     the encoder's class and freeze depth, and ``settings`` (input normalisation, precision)."""
     h = hashlib.sha256()
-    h.update(f"{type(encoder).__name__}|freeze={int(getattr(encoder, 'freeze', 0))}|{settings}|{frames_checksum}".encode())
+    freeze = int(getattr(encoder, "freeze", 0))
+    h.update(f"{type(encoder).__name__}|freeze={freeze}|{settings}|{frames_checksum}".encode())
     for i, m in enumerate(encoder._frozen_modules()):
         for name, t in sorted(m.state_dict().items()):
             t = t.detach().cpu().contiguous().reshape(-1)

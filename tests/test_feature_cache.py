@@ -137,7 +137,8 @@ def test_cache_key_names_what_the_outputs_depend_on():
     with torch.no_grad():
         enc.backbone.conv1.weight[0, 0, 0, 0] += 1e-3
     assert k != cache_key(enc, "abc", "normalize=simple")
-    assert cache_key(ResNetEncoder(state_dim=3, freeze=5), "abc", "s") != cache_key(ResNetEncoder(state_dim=3, freeze=6), "abc", "s")
+    shallower, deeper = ResNetEncoder(state_dim=3, freeze=5), ResNetEncoder(state_dim=3, freeze=6)
+    assert cache_key(shallower, "abc", "s") != cache_key(deeper, "abc", "s")
 
 
 def test_cache_on_disk_is_shared_by_jobs(synthetic_dir, tmp_path, capsys):

@@ -130,7 +130,7 @@ def test_reconstruction_of_a_subset_of_the_frames(synthetic_dir, tmp_path):
         torch.manual_seed(0)
         m = PriorsModule(weights={"reconstruction": 1.0}, state_dim=2, reconstruction_frames=k)
         seen = []
-        m.head("reconstruction").register_forward_hook(lambda mod, inp, out: seen.append(inp[0].shape[0]))
+        m.head("reconstruction").register_forward_hook(lambda mod, inp, out, seen=seen: seen.append(inp[0].shape[0]))
         frames, rows = m.frame_targets(batch["frames"])
         assert len(frames) == want and (rows is None) == (want == n)
         s_all = m.encode(batch["frames"])
@@ -138,6 +138,7 @@ def test_reconstruction_of_a_subset_of_the_frames(synthetic_dir, tmp_path):
         assert seen == [want]
         picked = s_all if rows is None else s_all[rows]
         target = m.prepare(batch["frames"] if rows is None else batch["frames"][rows])
-        torch.testing.assert_close(losses["reconstruction"], reconstruction_mse(m.head("reconstruction")(picked), target))
+        want_loss = reconstruction_mse(m.head("reconstruction")(picked), target)
+        torch.testing.assert_close(losses["reconstruction"], want_loss)
     with pytest.raises(ValueError, match="priors.reconstruction_frames"):
         PriorsModule(weights={"reconstruction": 1.0}, state_dim=2, reconstruction_frames=0)

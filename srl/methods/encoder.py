@@ -102,7 +102,8 @@ class EncoderModule(L.LightningModule):
         if not root or not checksum:
             return None
         settings = f"normalize={self.hparams.normalize}|precision={self.trainer.precision}"
-        return Path(root) / f"{type(self.encoder).__name__}-f{self.encoder.freeze}-{cache_key(self.encoder, checksum, settings)}.pt"
+        key = cache_key(self.encoder, checksum, settings)
+        return Path(root) / f"{type(self.encoder).__name__}-f{self.encoder.freeze}-{key}.pt"
 
     def on_fit_end(self):
         self._batch_frames, self._batch_ids = None, None

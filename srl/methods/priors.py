@@ -56,7 +56,8 @@ class PriorsModule(EncoderModule):
         if reconstruction_frames is not None and (isinstance(reconstruction_frames, bool)
                                                   or int(reconstruction_frames) != reconstruction_frames
                                                   or reconstruction_frames < 1):
-            raise ValueError(f"priors.reconstruction_frames: expected null or an integer >= 1, got {reconstruction_frames!r}")
+            raise ValueError("priors.reconstruction_frames: expected null or an integer >= 1, "
+                             f"got {reconstruction_frames!r}")
         # the learnt parts of the enabled priors (the episode prior's discriminator, the model losses' heads), each
         # sized to the state it reads, optimised with the encoder (configure_optimizers takes every parameter)
         self.prior_heads = torch.nn.ModuleDict({
