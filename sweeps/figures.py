@@ -287,6 +287,20 @@ def _read_rows(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
+def _definition(path: Path, table: str | None, parser) -> tuple[dict, list[dict]]:
+    """The sweep definition of a results CSV (``table``, else tableN from a 'tableN' in its name; {} without one)
+    and its columns as dicts."""
+    m = re.search(r"table(\d+)", path.name)
+    definition = table or (f"table{m.group(1)}" if m else None)
+    d = {}
+    if definition:
+        dpath = Path(definition) if definition.endswith((".yaml", ".yml")) else SWEEPS / f"{definition}.yaml"
+        if not dpath.exists():
+            parser.error(f"{dpath}: no such sweep definition")
+        d = yaml.safe_load(dpath.read_text())
+    return d, [c if isinstance(c, dict) else {"column": c, "paper": c} for c in d.get("columns", [])]
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m sweeps.figures", description="The results figure of a "
                                 "results.csv (our KNN-MSE ÷ floor beside the paper's); reads files only.")
@@ -305,10 +319,7 @@ def main(argv=None) -> int:
     if missing:
         p.error(f"{missing[0]}: no such file")
     if args.compare:
-        m = re.search(r"table(\d+)", Path(args.results_csv[0]).name)
-        definition = args.table or (f"table{m.group(1)}" if m else None)
-        d = yaml.safe_load((SWEEPS / f"{definition}.yaml").read_text()) if definition else {}
-        columns = [c if isinstance(c, dict) else {"column": c, "paper": c} for c in d.get("columns", [])]
+        d, columns = _definition(Path(args.results_csv[0]), args.table, p)
         tables = [(re.sub(r"^table\d+-", "", Path(n).stem), _read_rows(Path(n))) for n in args.results_csv]
         title = f"paper table {d['table']}, {d.get('dataset', '')}" if d.get("table") else ""
         out = compare_figure(tables, args.out, [c["column"] for c in columns],
@@ -318,17 +329,7 @@ def main(argv=None) -> int:
 
     for name in args.results_csv:
         path = Path(name)
-        if not path.is_file():
-            p.error(f"{path}: no such file")
-        m = re.search(r"table(\d+)", path.name)
-        definition = args.table or (f"table{m.group(1)}" if m else None)
-        d = {}
-        if definition:
-            dpath = Path(definition) if definition.endswith((".yaml", ".yml")) else SWEEPS / f"{definition}.yaml"
-            if not dpath.exists():
-                p.error(f"{dpath}: no such sweep definition")
-            d = yaml.safe_load(dpath.read_text())
-        columns = [c if isinstance(c, dict) else {"column": c, "paper": c} for c in d.get("columns", [])]
+        d, columns = _definition(path, args.table, p)
         paper = paper_ratios(load_paper(), d.get("table"), columns)
         title = (f"{path.stem}: paper table {d['table']}, {d.get('dataset', '')}" if d.get("table") else path.stem)
         out = results_figure(_read_rows(path), args.out or path.with_suffix(".png"),

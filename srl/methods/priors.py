@@ -53,11 +53,7 @@ class PriorsModule(EncoderModule):
         self.enabled = [name for name, w in self.weights.items() if w > 0]
         self.needed_pairs = {p for name in self.enabled for p in PRIORS[name].pairs}
         self.needs_frames = any("frames" in PRIORS[name].needs for name in self.enabled)
-        if reconstruction_frames is not None and (isinstance(reconstruction_frames, bool)
-                                                  or int(reconstruction_frames) != reconstruction_frames
-                                                  or reconstruction_frames < 1):
-            raise ValueError("priors.reconstruction_frames: expected null or an integer >= 1, "
-                             f"got {reconstruction_frames!r}")
+        check_reconstruction_frames(reconstruction_frames)
         # the learnt parts of the enabled priors (the episode prior's discriminator, the model losses' heads), each
         # sized to the state it reads, optimised with the encoder (configure_optimizers takes every parameter)
         self.prior_heads = torch.nn.ModuleDict({
@@ -157,6 +153,12 @@ def _split(cfg):
     return OmegaConf.to_container(split, resolve=True) if OmegaConf.is_config(split) else split
 
 
+def check_reconstruction_frames(k) -> None:
+    """A ValueError naming ``priors.reconstruction_frames`` unless it is null or an integer >= 1."""
+    if k is not None and (isinstance(k, bool) or not isinstance(k, int) or k < 1):
+        raise ValueError(f"priors.reconstruction_frames: expected null or an integer >= 1, got {k!r}")
+
+
 def _build(cfg, dm, encoder: dict) -> PriorsModule:
     ref = dm.reference
     return PriorsModule(
@@ -177,9 +179,7 @@ def _check(cfg) -> None:
     except Exception as e:  # noqa: BLE001 (an interpolation that does not resolve, e.g. no split for this state_dim)
         raise ValueError(f"priors.split: {type(e).__name__}: {str(e).splitlines()[0]}") from None
     check_split(split, weights, int(cfg.state_dim))
-    k = cfg.priors.get("reconstruction_frames")
-    if k is not None and (isinstance(k, bool) or not isinstance(k, int) or k < 1):
-        raise ValueError(f"priors.reconstruction_frames: expected null or an integer >= 1, got {k!r}")
+    check_reconstruction_frames(cfg.priors.get("reconstruction_frames"))
 
 
 def _check_data(cfg, dm) -> None:
