@@ -63,11 +63,36 @@ def test_rl_correlation_ranks_and_pairs(tmp_path, results_script):
                 w.writerow([col, seed, "eval", "success_rate", sr])
     _write(tmp_path / "table2-cpu.csv", {("priors5_freeze3", "knn_mse_ratio"): [2.0, 2.0],
                                          ("autoencoder", "knn_mse_ratio"): [8.0, 8.0],
-                                         ("inverse", "knn_mse_ratio"): [40.0, 40.0],
                                          ("pixels", "knn_mse_ratio"): [7.0, 7.0]})
+    _write(tmp_path / "table2-cpu-anchors.csv", {("inverse", "knn_mse_ratio"): [40.0, 40.0]})  # a piece
     _write(tmp_path / "table2-pretrained.csv", {("priors5_freeze3", "knn_mse_ratio"): [5.0, 5.0]})
     table, left_out = rc.pairs(tmp_path)
     assert table["knn_mse_ratio"] == {"priors5": (2.0, 0.8), "autoencoder": (8.0, 0.9), "inverse": (40.0, 0.5),
                                       "priors5_pretrained": (5.0, 0.7)}
     assert left_out == ["pixels"]  # the RL pixels column is the policy's own CNN, not the table's raw image
     assert rc.main([str(tmp_path)]) == 0
+
+
+def test_best_ranks_every_piece_of_a_table(tmp_path, results_script):
+    """best.py: a table's pieces are read together, the labelled columns are named apart, a column in two pieces
+    is an error, and higher-is-better metrics rank the other way."""
+    best = results_script("best")
+    _write(tmp_path / "table2-cpu.csv", {("supervised", "knn_mse_ratio"): [1.4, 1.6],
+                                         ("priors5_freeze3", "knn_mse_ratio"): [2.0, 3.0],
+                                         ("priors5_freeze3", "linear_probe_r2"): [0.9, 0.9]})
+    _write(tmp_path / "table2-cpu-anchors.csv", {("vae", "knn_mse_ratio"): [2.0, 2.2],
+                                                 ("vae", "linear_probe_r2"): [0.5, 0.7]})
+    files = best.table_files(tmp_path, 2, "cpu")
+    assert [p.name for p in files] == ["table2-cpu.csv", "table2-cpu-anchors.csv"]
+    ranked = best.ranking(best.means(files, "knn_mse_ratio"), "knn_mse_ratio")
+    assert [c for c, _, _ in ranked] == ["supervised", "vae", "priors5_freeze3"]
+    assert ranked[1][1] == 2.1 and ranked[1][2] == 2
+    assert best.best_without_labels(ranked)[0] == "vae"
+    assert [c for c, _, _ in best.ranking(best.means(files, "linear_probe_r2"), "linear_probe_r2")] == [
+        "priors5_freeze3", "vae"]
+    lines = best.report(tmp_path)
+    assert any("best learned without labels **vae** (2.1, 2 seeds)" in line for line in lines)
+    assert "| 1 | supervised (labels) | 1.5 | 2 |" in lines
+    _write(tmp_path / "table2-cpu-more.csv", {("vae", "knn_mse_ratio"): [9.0]})
+    assert best.main([str(tmp_path)]) == 2  # vae in two pieces
+    assert best.main([str(tmp_path / "nowhere")]) == 2

@@ -4,10 +4,11 @@
 
 For every RL column whose observation is a learned (or the true) state, the mean RL success rate over its seeds
 (``rl-table2.csv``) is paired with the mean of each state metric of the same representation on dataset 2's
-validation split, over the same seeds (``table2-cpu.csv``; ``table2-pretrained.csv`` for the ``*_pretrained``
-columns). Spearman's rank correlation (average ranks for ties) over those columns is printed per metric with the
-number of columns it rests on. Columns with no state metric of the same representation (``pixels``: the policy's own
-CNN on the frame; ``random``: a random encoder not in the tables) are left out and named. Nothing is tuned here.
+validation split, over the same seeds (``table2-cpu.csv`` and its pieces ``table2-cpu-*.csv``, e.g. the anchors'
+columns in ``table2-cpu-anchors.csv``; ``table2-pretrained.csv`` for the ``*_pretrained`` columns). Spearman's rank
+correlation (average ranks for ties) over those columns is printed per metric with the number of columns it rests
+on. Columns with no state metric of the same representation (``pixels``: the policy's own CNN on the frame;
+``random``: a random encoder not in the tables) are left out and named. Nothing is tuned here.
 """
 
 from __future__ import annotations
@@ -29,15 +30,14 @@ SOURCES = {"ground_truth": ("cpu", "ground_truth"), "priors5": ("cpu", "priors5_
 NO_STATE_METRIC = ("pixels", "random")
 
 
-def _load(path: Path, split: str | None) -> dict:
-    """{(column, metric): {seed: value}} (rows of ``split`` only, when given)."""
+def _load(paths: list[Path], split: str | None) -> dict:
+    """{(column, metric): {seed: value}} of every file (rows of ``split`` only, when given)."""
     out: dict = defaultdict(dict)
-    if not path.exists():
-        return out
-    with open(path) as f:
-        for r in csv.DictReader(f):
-            if split is None or r["split"] == split:
-                out[(r["column"], r["metric"])][int(r["seed"])] = float(r["value"])
+    for path in paths:
+        with open(path) as f:
+            for r in csv.DictReader(f):
+                if split is None or r["split"] == split:
+                    out[(r["column"], r["metric"])][int(r["seed"])] = float(r["value"])
     return out
 
 
@@ -70,8 +70,10 @@ def spearman(a: list[float], b: list[float]) -> float:
 def pairs(folder: Path) -> tuple[dict[str, dict[str, tuple[float, float]]], list[str]]:
     """{metric: {RL column: (mean state metric, mean success rate)}} over the seeds both have, and the RL columns
     left out (no state metric of the same representation)."""
-    rl = _load(folder / "rl-table2.csv", None)
-    tables = {p: _load(folder / f"table2-{p}.csv", "val") for p in ("cpu", "pretrained")}
+    rl = _load([folder / "rl-table2.csv"], None)
+    # a profile's table and its pieces of other columns (table2-cpu.csv, table2-cpu-anchors.csv)
+    tables = {p: _load(sorted(folder.glob(f"table2-{p}.csv")) + sorted(folder.glob(f"table2-{p}-*.csv")), "val")
+              for p in ("cpu", "pretrained")}
     columns = list(dict.fromkeys(c for c, m in rl if m == "success_rate"))
     out: dict = {m: {} for m in METRICS}
     left_out = []

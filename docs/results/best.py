@@ -1,0 +1,114 @@
+"""Which representation is best, per table and for RL? The ranking behind docs/results/anchors.md (issue 19).
+
+    python docs/results/best.py [docs/results] [--metric knn_mse_ratio] [--profile cpu]
+
+For each of tables 1-4, every column of the profile's result CSVs (``tableN-<profile>.csv`` and its pieces
+``tableN-<profile>-*.csv``, e.g. ``table2-cpu-anchors.csv``) is ranked by the mean of ``--metric`` on the validation
+split over its seeds (KNN-MSE ÷ floor by default; lower is better unless the metric is one of ``HIGHER``). The
+ground truth is the floor and the supervised column reads the true state, so the best *learned without labels* is
+named apart from them. The RL table (``rl-table2.csv``) is ranked by mean success rate. Nothing is tuned here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+#: metrics where larger is better; every other metric is ranked lowest first
+HIGHER = ("gt_corr_mean", "linear_probe_r2", "success_rate")
+#: columns that use the true state (the floor itself, or a regression onto it)
+USES_LABELS = ("ground_truth", "supervised")
+
+
+def table_files(folder: Path, table: int, profile: str) -> list[Path]:
+    """``tableN-<profile>.csv`` then its pieces ``tableN-<profile>-*.csv`` (sorted), those that exist."""
+    main = folder / f"table{table}-{profile}.csv"
+    return ([main] if main.exists() else []) + sorted(folder.glob(f"table{table}-{profile}-*.csv"))
+
+
+def means(paths: list[Path], metric: str, split: str | None = "val") -> dict[str, tuple[float, int]]:
+    """{column: (mean of ``metric`` over its seeds, number of seeds)} from long CSVs (column, seed, split, metric,
+    value), first file first; a column in two files is an error (the pieces of one table have distinct columns)."""
+    per: dict = defaultdict(dict)
+    owner: dict[str, Path] = {}
+    for path in paths:
+        with open(path, newline="") as f:
+            for r in csv.DictReader(f):
+                if r["metric"] != metric or (split is not None and r["split"] != split):
+                    continue
+                col = r["column"]
+                if owner.setdefault(col, path) != path:
+                    raise ValueError(f"{path}: column {col} is also in {owner[col]}")
+                per[col][int(r["seed"])] = float(r["value"])
+    return {c: (statistics.fmean(v.values()), len(v)) for c, v in per.items() if v}
+
+
+def ranking(values: dict[str, tuple[float, int]], metric: str) -> list[tuple[str, float, int]]:
+    """[(column, mean, seeds)], best first."""
+    sign = -1.0 if metric in HIGHER else 1.0
+    return sorted(((c, m, n) for c, (m, n) in values.items()), key=lambda x: (sign * x[1], x[0]))
+
+
+def best_without_labels(ranked: list[tuple[str, float, int]]) -> tuple[str, float, int] | None:
+    return next((r for r in ranked if r[0] not in USES_LABELS), None)
+
+
+def report(folder: Path, metric: str = "knn_mse_ratio", profile: str = "cpu") -> list[str]:
+    """The markdown lines of the ranking (one table per paper table, then the RL table)."""
+    lines = []
+    for table in (1, 2, 3, 4):
+        files = table_files(folder, table, profile)
+        if not files:
+            continue
+        ranked = ranking(means(files, metric), metric)
+        top = best_without_labels(ranked)
+        lines.append(f"**Table {table}** ({', '.join(p.name for p in files)}; validation `{metric}`, mean over "
+                     f"seeds): best learned without labels **{top[0]}** ({top[1]:.3g}, {top[2]} seeds)"
+                     if top else f"**Table {table}**: no column learned without labels")
+        lines.append("")
+        lines.append("| rank | column | mean | seeds |")
+        lines.append("|---|---|---|---|")
+        for i, (c, m, n) in enumerate(ranked, 1):
+            lines.append(f"| {i} | {c}{' (labels)' if c in USES_LABELS else ''} | {m:.3g} | {n} |")
+        lines.append("")
+    rl = folder / "rl-table2.csv"
+    if rl.exists():
+        ranked = ranking(means([rl], "success_rate", None), "success_rate")
+        lines.append(f"**RL table** ({rl.name}; mean evaluation success rate): best **{ranked[0][0]}** "
+                     f"({ranked[0][1]:.2f}, {ranked[0][2]} seeds)")
+        lines.append("")
+        lines.append("| rank | column | success rate | seeds |")
+        lines.append("|---|---|---|---|")
+        for i, (c, m, n) in enumerate(ranked, 1):
+            lines.append(f"| {i} | {c} | {m:.2f} | {n} |")
+    return lines
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python docs/results/best.py", description=__doc__.split("\n")[0])
+    p.add_argument("folder", nargs="?", default="docs/results")
+    p.add_argument("--metric", default="knn_mse_ratio", help="metrics.json key ranked (default: knn_mse_ratio)")
+    p.add_argument("--profile", default="cpu", help="the tables' profile: tableN-<profile>*.csv (default: cpu)")
+    args = p.parse_args(argv)
+    folder = Path(args.folder)
+    if not folder.is_dir():
+        print(f"best.py: error: {folder}: no such folder", file=sys.stderr)
+        return 2
+    try:
+        lines = report(folder, args.metric, args.profile)
+    except ValueError as e:
+        print(f"best.py: error: {e}", file=sys.stderr)
+        return 2
+    if not lines:
+        print(f"best.py: error: {folder}: no table*-{args.profile}*.csv and no rl-table2.csv", file=sys.stderr)
+        return 2
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
