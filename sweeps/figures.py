@@ -309,10 +309,10 @@ def main(argv=None) -> int:
                    "table under several profiles: names from the file names, tableN-<name>.csv); needs --out")
     p.add_argument("--table", default=None, help="sweep definition giving the columns' paper methods "
                    "(default: tableN from a 'tableN' in the file name)")
-    p.add_argument("--out", default=None, help="output PNG (one input only; default: the CSV's path as .png)")
+    p.add_argument("--out", default=None, help="output PNG (default: each CSV's path as .png); with several "
+                   "results_csv and no --compare, they are the pieces of one table (e.g. tableN-cpu.csv and "
+                   "tableN-cpu-anchors.csv), drawn as one figure")
     args = p.parse_args(argv)
-    if args.out and len(args.results_csv) > 1 and not args.compare:
-        p.error("--out needs a single results_csv (or --compare)")
     if args.compare and not args.out:
         p.error("--compare needs --out")
     missing = [n for n in args.results_csv if not Path(n).is_file()]
@@ -327,6 +327,15 @@ def main(argv=None) -> int:
         print(f"[sweeps.figures] wrote {out}", file=sys.stderr)
         return 0
 
+    if args.out and len(args.results_csv) > 1:  # the pieces of one table: one figure of all their columns
+        path = Path(args.results_csv[0])
+        d, columns = _definition(path, args.table, p)
+        rows = [row for n in args.results_csv for row in _read_rows(Path(n))]
+        title = f"{Path(args.out).stem}: paper table {d['table']}, {d.get('dataset', '')}" if d.get("table") else ""
+        out = results_figure(rows, args.out, [c["column"] for c in columns],
+                             paper_ratios(load_paper(), d.get("table"), columns), title)
+        print(f"[sweeps.figures] wrote {out}", file=sys.stderr)
+        return 0
     for name in args.results_csv:
         path = Path(name)
         d, columns = _definition(path, args.table, p)

@@ -141,6 +141,12 @@ def test_compare_draws_profiles_side_by_side(tmp_path, capsys):
     rows = {name: figures._read_rows(tmp_path / f"table2-{name}.csv") for name in ("cpu", "pretrained")}
     fig_path = figures.compare_figure(list(rows.items()), tmp_path / "direct.png", ["supervised", "priors5_freeze3"])
     _is_png(fig_path)
+    # without --compare, several CSVs and --out are the pieces of one table: one figure of all their columns
+    merged = tmp_path / "table2-merged.png"
+    assert figures.main([str(tmp_path / "table2-cpu.csv"), str(tmp_path / "table2-pretrained.csv"),
+                         "--out", str(merged)]) == 0
+    _is_png(merged)
+    assert merged.read_bytes() != out.read_bytes()
     with pytest.raises(SystemExit) as e:
         figures.main(["--compare", str(tmp_path / "table2-cpu.csv")])
     assert e.value.code == 2 and "--compare needs --out" in capsys.readouterr().err
