@@ -91,7 +91,7 @@ def test_best_ranks_every_piece_of_a_table(tmp_path, results_script):
     assert [c for c, _, _ in best.ranking(best.means(files, "linear_probe_r2"), "linear_probe_r2")] == [
         "priors5_freeze3", "vae"]
     lines = best.report(tmp_path)
-    assert any("best learned without labels **vae** (2.1, 2 seeds)" in line for line in lines)
+    assert any("best without labels **vae** (2.1, 2 seeds)" in line for line in lines)
     assert "| 1 | supervised (labels) | 1.5 | 2 |" in lines
     _write(tmp_path / "table2-cpu-more.csv", {("vae", "knn_mse_ratio"): [9.0]})
     assert best.main([str(tmp_path)]) == 2  # vae in two pieces

@@ -5,7 +5,7 @@
 For each of tables 1-4, every column of the profile's result CSVs (``tableN-<profile>.csv`` and its pieces
 ``tableN-<profile>-*.csv``, e.g. ``table2-cpu-anchors.csv``) is ranked by the mean of ``--metric`` on the validation
 split over its seeds (KNN-MSE ÷ floor by default; lower is better unless the metric is one of ``HIGHER``). The
-ground truth is the floor and the supervised column reads the true state, so the best *learned without labels* is
+ground truth is the floor and the supervised column reads the true state, so the best *without labels* is
 named apart from them. The RL table (``rl-table2.csv``) is ranked by mean success rate. Nothing is tuned here.
 """
 
@@ -67,8 +67,8 @@ def report(folder: Path, metric: str = "knn_mse_ratio", profile: str = "cpu") ->
         ranked = ranking(means(files, metric), metric)
         top = best_without_labels(ranked)
         lines.append(f"**Table {table}** ({', '.join(p.name for p in files)}; validation `{metric}`, mean over "
-                     f"seeds): best learned without labels **{top[0]}** ({top[1]:.3g}, {top[2]} seeds)"
-                     if top else f"**Table {table}**: no column learned without labels")
+                     f"seeds): best without labels **{top[0]}** ({top[1]:.3g}, {top[2]} seeds)"
+                     if top else f"**Table {table}**: no column without labels")
         lines.append("")
         lines.append("| rank | column | mean | seeds |")
         lines.append("|---|---|---|---|")
