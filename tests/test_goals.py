@@ -29,6 +29,11 @@ def test_table2_ordering_and_baselines(tmp_path, results_script):
     cells[("priors5_freeze3", "knn_mse_ratio")] = [2.4, 3.0]
     _write(tmp_path / "table2-cpu.csv", cells)
     assert [ok for ok, line in results_script("goals").check(tmp_path) if "supervised < five" in line] == [False]
+    # a table in pieces (table 4 ran that way) is read whole: the piece's priors column meets the pixels bar
+    _write(tmp_path / "table4-cpu.csv", {("pixels", "knn_mse_ratio"): [17.0, 18.0]})
+    _write(tmp_path / "table4-cpu-button.csv", {("priors5_ref_button", "knn_mse_ratio"): [12.0, 13.0]})
+    lines = results_script("goals").check(tmp_path)
+    assert [ok for ok, line in lines if "T4: priors5_ref_button mean 12.50 below pixels 17.50" in line] == [True]
 
 
 def test_pretrained_profile_goals(tmp_path, results_script):

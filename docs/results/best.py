@@ -12,11 +12,13 @@ named apart from them. The RL table (``rl-table2.csv``) is ranked by mean succes
 from __future__ import annotations
 
 import argparse
-import csv
 import statistics
 import sys
-from collections import defaultdict
 from pathlib import Path
+
+if str(Path(__file__).resolve().parent) not in sys.path:  # results_csv.py beside this script
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+from results_csv import load, table_files  # noqa: E402
 
 #: metrics where larger is better; every other metric is ranked lowest first
 HIGHER = ("gt_corr_mean", "linear_probe_r2", "success_rate")
@@ -24,27 +26,10 @@ HIGHER = ("gt_corr_mean", "linear_probe_r2", "success_rate")
 USES_LABELS = ("ground_truth", "supervised")
 
 
-def table_files(folder: Path, table: int, profile: str) -> list[Path]:
-    """``tableN-<profile>.csv`` then its pieces ``tableN-<profile>-*.csv`` (sorted), those that exist."""
-    main = folder / f"table{table}-{profile}.csv"
-    return ([main] if main.exists() else []) + sorted(folder.glob(f"table{table}-{profile}-*.csv"))
-
-
 def means(paths: list[Path], metric: str, split: str | None = "val") -> dict[str, tuple[float, int]]:
-    """{column: (mean of ``metric`` over its seeds, number of seeds)} from long CSVs (column, seed, split, metric,
-    value), first file first; a column in two files is an error (the pieces of one table have distinct columns)."""
-    per: dict = defaultdict(dict)
-    owner: dict[str, Path] = {}
-    for path in paths:
-        with open(path, newline="") as f:
-            for r in csv.DictReader(f):
-                if r["metric"] != metric or (split is not None and r["split"] != split):
-                    continue
-                col = r["column"]
-                if owner.setdefault(col, path) != path:
-                    raise ValueError(f"{path}: column {col} is also in {owner[col]}")
-                per[col][int(r["seed"])] = float(r["value"])
-    return {c: (statistics.fmean(v.values()), len(v)) for c, v in per.items() if v}
+    """{column: (mean of ``metric`` over its seeds, number of seeds)} of long CSVs, first file first; a column in two
+    files is a ValueError (the pieces of one table have distinct columns)."""
+    return {c: (statistics.fmean(v.values()), len(v)) for (c, m), v in load(paths, split).items() if m == metric and v}
 
 
 def ranking(values: dict[str, tuple[float, int]], metric: str) -> list[tuple[str, float, int]]:

@@ -5,27 +5,19 @@
                                                     # and issue #18's: five priors below the CPU profile's and below
                                                     # pretrained_pca
 
-Reads only ``table{1,2,3,4}-<profile>.csv`` (the collector's long format; profile cpu by default). No goal is tuned
-here: each line states the numbers it compared.
+Reads only ``table{1,2,3,4}-<profile>.csv`` and their pieces ``table{N}-<profile>-*.csv`` (the collectors' long
+format; profile cpu by default). No goal is tuned here: each line states the numbers it compared.
 """
 
 from __future__ import annotations
 
-import csv
 import statistics
 import sys
-from collections import defaultdict
 from pathlib import Path
 
-
-def load(path: Path) -> dict:
-    """{(column, metric): {seed: value}} of the validation split."""
-    out = defaultdict(dict)
-    with open(path) as f:
-        for r in csv.DictReader(f):
-            if r["split"] == "val":
-                out[(r["column"], r["metric"])][int(r["seed"])] = float(r["value"])
-    return out
+if str(Path(__file__).resolve().parent) not in sys.path:  # results_csv.py beside this script
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+from results_csv import load, table_files  # noqa: E402
 
 
 def ratio(t, col):
@@ -47,8 +39,8 @@ def every(a, b):
 
 
 def tables(folder: Path, profile: str) -> dict:
-    return {n: load(folder / f"table{n}-{profile}.csv") for n in (1, 2, 3, 4)
-            if (folder / f"table{n}-{profile}.csv").exists()}
+    """{N: the validation rows of table N under ``profile``, with its pieces}, for the tables that exist."""
+    return {n: load(files, "val") for n in (1, 2, 3, 4) if (files := table_files(folder, n, profile))}
 
 
 def check(folder: Path, profile: str = "cpu") -> list[tuple[bool, str]]:

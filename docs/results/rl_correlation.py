@@ -13,12 +13,14 @@ on. Columns with no state metric of the same representation (``pixels``: the pol
 
 from __future__ import annotations
 
-import csv
 import math
 import statistics
 import sys
-from collections import defaultdict
 from pathlib import Path
+
+if str(Path(__file__).resolve().parent) not in sys.path:  # results_csv.py beside this script
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+from results_csv import load, table_files  # noqa: E402
 
 #: the state metrics compared (metrics.json keys); "lower" ones are better when small
 METRICS = {"knn_mse_ratio": "lower", "nieqa_local": "lower", "nieqa_global": "lower", "gt_corr_mean": "higher",
@@ -28,17 +30,6 @@ SOURCES = {"ground_truth": ("cpu", "ground_truth"), "priors5": ("cpu", "priors5_
            "autoencoder": ("cpu", "autoencoder"), "priors5_pretrained": ("pretrained", "priors5_freeze3"),
            "autoencoder_pretrained": ("pretrained", "autoencoder")}
 NO_STATE_METRIC = ("pixels", "random")
-
-
-def _load(paths: list[Path], split: str | None) -> dict:
-    """{(column, metric): {seed: value}} of every file (rows of ``split`` only, when given)."""
-    out: dict = defaultdict(dict)
-    for path in paths:
-        with open(path) as f:
-            for r in csv.DictReader(f):
-                if split is None or r["split"] == split:
-                    out[(r["column"], r["metric"])][int(r["seed"])] = float(r["value"])
-    return out
 
 
 def ranks(xs: list[float]) -> list[float]:
@@ -70,10 +61,9 @@ def spearman(a: list[float], b: list[float]) -> float:
 def pairs(folder: Path) -> tuple[dict[str, dict[str, tuple[float, float]]], list[str]]:
     """{metric: {RL column: (mean state metric, mean success rate)}} over the seeds both have, and the RL columns
     left out (no state metric of the same representation)."""
-    rl = _load([folder / "rl-table2.csv"], None)
+    rl = load([folder / "rl-table2.csv"])
     # a profile's table and its pieces of other columns (table2-cpu.csv, table2-cpu-anchors.csv)
-    tables = {p: _load(sorted(folder.glob(f"table2-{p}.csv")) + sorted(folder.glob(f"table2-{p}-*.csv")), "val")
-              for p in ("cpu", "pretrained")}
+    tables = {p: load(table_files(folder, 2, p), "val") for p in ("cpu", "pretrained")}
     columns = list(dict.fromkeys(c for c, m in rl if m == "success_rate"))
     out: dict = {m: {} for m in METRICS}
     left_out = []

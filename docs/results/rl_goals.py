@@ -9,20 +9,13 @@ success rate.
 
 from __future__ import annotations
 
-import csv
 import statistics
 import sys
-from collections import defaultdict
 from pathlib import Path
 
-
-def load(path: Path) -> dict:
-    """{(column, metric): {seed: value}}."""
-    out = defaultdict(dict)
-    with open(path) as f:
-        for r in csv.DictReader(f):
-            out[(r["column"], r["metric"])][int(r["seed"])] = float(r["value"])
-    return out
+if str(Path(__file__).resolve().parent) not in sys.path:  # results_csv.py beside this script
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+from results_csv import load  # noqa: E402
 
 
 def mean(d: dict) -> float:
@@ -34,7 +27,7 @@ def fmt(d: dict) -> str:
 
 
 def check(folder: Path) -> list[tuple[bool, str]]:
-    t = load(folder / "rl-table2.csv")
+    t = load([folder / "rl-table2.csv"])
     sr = {c: t.get((c, "success_rate"), {}) for c in ("ground_truth", "priors5", "autoencoder", "pixels", "random")}
     ret = {c: t.get((c, "mean_return"), {}) for c in sr}
     gt, p5 = mean(sr["ground_truth"]), mean(sr["priors5"])
