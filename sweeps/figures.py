@@ -327,22 +327,16 @@ def main(argv=None) -> int:
         print(f"[sweeps.figures] wrote {out}", file=sys.stderr)
         return 0
 
-    if args.out and len(args.results_csv) > 1:  # the pieces of one table: one figure of all their columns
-        path = Path(args.results_csv[0])
-        d, columns = _definition(path, args.table, p)
-        rows = [row for n in args.results_csv for row in _read_rows(Path(n))]
-        title = f"{Path(args.out).stem}: paper table {d['table']}, {d.get('dataset', '')}" if d.get("table") else ""
-        out = results_figure(rows, args.out, [c["column"] for c in columns],
-                             paper_ratios(load_paper(), d.get("table"), columns), title)
-        print(f"[sweeps.figures] wrote {out}", file=sys.stderr)
-        return 0
-    for name in args.results_csv:
-        path = Path(name)
+    # several CSVs with --out are the pieces of one table (one figure of all their columns); else one figure each
+    groups = [args.results_csv] if args.out and len(args.results_csv) > 1 else [[n] for n in args.results_csv]
+    for group in groups:
+        path = Path(group[0])
         d, columns = _definition(path, args.table, p)
         paper = paper_ratios(load_paper(), d.get("table"), columns)
-        title = (f"{path.stem}: paper table {d['table']}, {d.get('dataset', '')}" if d.get("table") else path.stem)
-        out = results_figure(_read_rows(path), args.out or path.with_suffix(".png"),
-                             [c["column"] for c in columns], paper, title)
+        stem = path.stem if len(group) == 1 else Path(args.out).stem
+        title = f"{stem}: paper table {d['table']}, {d.get('dataset', '')}" if d.get("table") else stem
+        rows = [row for n in group for row in _read_rows(Path(n))]
+        out = results_figure(rows, args.out or path.with_suffix(".png"), [c["column"] for c in columns], paper, title)
         print(f"[sweeps.figures] wrote {out}", file=sys.stderr)
     return 0
 
