@@ -34,6 +34,7 @@ def test_loop_timing_and_bare_on_real_loop(synthetic_dir):
 
 
 @needs_no_cuda
+@pytest.mark.slow  # ~30-60 s: its paper profile runs bf16, emulated on CPUs without it
 def test_bench_gpu_cpu_smoke(synthetic_dir, capsys):
     d = str(synthetic_dir)
     bench_gpu.main(["--allow-cpu", "--data", d, "--paper-data", d, "--backbones", "cnn", "--rounds", "1",

@@ -71,7 +71,8 @@ def _fit(module, path, steps=3, precision="32-true"):
 
 @pytest.mark.parametrize(("channels_last", "precision"), [
     (True, "32-true"),
-    (True, "bf16-mixed"),  # the default where bf16 is native (precision: auto); works, slower, on any CPU
+    # the default where bf16 is native (precision: auto); works on any CPU, but ~60 s where bf16 is emulated
+    pytest.param(True, "bf16-mixed", marks=pytest.mark.slow),
     pytest.param(False, "32-true", marks=pytest.mark.slow),
 ])
 def test_cached_training_equals_uncached(synthetic_dir, channels_last, precision):

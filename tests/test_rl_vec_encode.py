@@ -53,6 +53,7 @@ def test_pixels_and_ground_truth_ignore_encode():
         make_vec_env(SPEC, 1, seed=0, kind="dummy", encode="gpu")
 
 
+@pytest.mark.slow  # ~35-80 s: three vector envs of subprocesses; the encodings' equality stays fast
 def test_throughput_cli_compares_the_three_vectors():
     """``python -m srl.rl.throughput --vec 2`` (an entry point: run, not imported) reports bare, worker and main."""
     import json
