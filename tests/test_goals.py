@@ -62,10 +62,13 @@ def test_rl_correlation_ranks_and_pairs(tmp_path, results_script):
     with open(tmp_path / "rl-table2.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["column", "seed", "split", "metric", "value"])
-        for col, sr in (("priors5", 0.8), ("autoencoder", 0.9), ("inverse", 0.5), ("pixels", 0.0),
-                        ("priors5_pretrained", 0.7)):
+        for col, sr in (("priors5", 0.8), ("autoencoder", 0.9), ("pixels", 0.0), ("priors5_pretrained", 0.7)):
             for seed in (0, 1):
                 w.writerow([col, seed, "eval", "success_rate", sr])
+    with open(tmp_path / "rl-table2-anchors.csv", "w", newline="") as f:  # a piece of the RL table
+        w = csv.writer(f)
+        w.writerow(["column", "seed", "split", "metric", "value"])
+        w.writerows([["inverse", 0, "eval", "success_rate", 0.5], ["inverse", 1, "eval", "success_rate", 0.5]])
     _write(tmp_path / "table2-cpu.csv", {("priors5_freeze3", "knn_mse_ratio"): [2.0, 2.0],
                                          ("autoencoder", "knn_mse_ratio"): [8.0, 8.0],
                                          ("pixels", "knn_mse_ratio"): [7.0, 7.0]})
@@ -76,6 +79,8 @@ def test_rl_correlation_ranks_and_pairs(tmp_path, results_script):
                                       "priors5_pretrained": (5.0, 0.7)}
     assert left_out == ["pixels"]  # the RL pixels column is the policy's own CNN, not the table's raw image
     assert rc.main([str(tmp_path)]) == 0
+    best = results_script("best")
+    assert "| 4 | inverse | 0.50 | 2 |" in best.report(tmp_path)  # the RL ranking reads the piece too
 
 
 def test_best_ranks_every_piece_of_a_table(tmp_path, results_script):

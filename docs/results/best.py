@@ -6,7 +6,8 @@ For each of tables 1-4, every column of the profile's result CSVs (``tableN-<pro
 ``tableN-<profile>-*.csv``, e.g. ``table2-cpu-anchors.csv``) is ranked by the mean of ``--metric`` on the validation
 split over its seeds (KNN-MSE ÷ floor by default; lower is better unless the metric is one of ``HIGHER``). The
 ground truth is the floor and the supervised column reads the true state, so the best *without labels* is
-named apart from them. The RL table (``rl-table2.csv``) is ranked by mean success rate. Nothing is tuned here.
+named apart from them. The RL table (``rl-table2.csv`` and its pieces ``rl-table2-*.csv``) is ranked by mean
+success rate. Nothing is tuned here.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from pathlib import Path
 
 if str(Path(__file__).resolve().parent) not in sys.path:  # results_csv.py beside this script
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-from results_csv import load, table_files  # noqa: E402
+from results_csv import load, rl_files, table_files  # noqa: E402
 
 #: metrics where larger is better; every other metric is ranked lowest first
 HIGHER = ("gt_corr_mean", "linear_probe_r2", "success_rate")
@@ -60,10 +61,11 @@ def report(folder: Path, metric: str = "knn_mse_ratio", profile: str = "cpu") ->
         for i, (c, m, n) in enumerate(ranked, 1):
             lines.append(f"| {i} | {c}{' (labels)' if c in USES_LABELS else ''} | {m:.3g} | {n} |")
         lines.append("")
-    rl = folder / "rl-table2.csv"
-    if rl.exists():
-        ranked = ranking(means([rl], "success_rate", None), "success_rate")
-        lines.append(f"**RL table** ({rl.name}; mean evaluation success rate): best **{ranked[0][0]}** "
+    rl = rl_files(folder)
+    if rl:
+        ranked = ranking(means(rl, "success_rate", None), "success_rate")
+        lines.append(f"**RL table** ({', '.join(p.name for p in rl)}; mean evaluation success rate): best "
+                     f"**{ranked[0][0]}** "
                      f"({ranked[0][1]:.2f}, {ranked[0][2]} seeds)")
         lines.append("")
         lines.append("| rank | column | success rate | seeds |")
@@ -89,7 +91,7 @@ def main(argv=None) -> int:
         print(f"best.py: error: {e}", file=sys.stderr)
         return 2
     if not lines:
-        print(f"best.py: error: {folder}: no table*-{args.profile}*.csv and no rl-table2.csv", file=sys.stderr)
+        print(f"best.py: error: {folder}: no table*-{args.profile}*.csv and no rl-table2*.csv", file=sys.stderr)
         return 2
     print("\n".join(lines))
     return 0

@@ -3,12 +3,13 @@
     python docs/results/rl_correlation.py [docs/results]
 
 For every RL column whose observation is a learned (or the true) state, the mean RL success rate over its seeds
-(``rl-table2.csv``) is paired with the mean of each state metric of the same representation on dataset 2's
-validation split, over the same seeds (``table2-cpu.csv`` and its pieces ``table2-cpu-*.csv``, e.g. the anchors'
-columns in ``table2-cpu-anchors.csv``; ``table2-pretrained.csv`` for the ``*_pretrained`` columns). Spearman's rank
-correlation (average ranks for ties) over those columns is printed per metric with the number of columns it rests
-on. Columns with no state metric of the same representation (``pixels``: the policy's own CNN on the frame;
-``random``: a random encoder not in the tables) are left out and named. Nothing is tuned here.
+(``rl-table2.csv`` and its pieces ``rl-table2-*.csv``, e.g. the anchors' columns in ``rl-table2-anchors.csv``) is
+paired with the mean of each state metric of the same representation on dataset 2's validation split, over the
+same seeds (``table2-cpu.csv`` and its pieces ``table2-cpu-*.csv``; ``table2-pretrained.csv`` for the
+``*_pretrained`` columns). Spearman's rank correlation (average ranks for ties) over those columns is printed per
+metric with the number of columns it rests on. Columns with no state metric of the same representation
+(``pixels``: the policy's own CNN on the frame; ``random``: a random encoder not in the tables) are left out and
+named. Nothing is tuned here.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pathlib import Path
 
 if str(Path(__file__).resolve().parent) not in sys.path:  # results_csv.py beside this script
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-from results_csv import load, table_files  # noqa: E402
+from results_csv import load, rl_files, table_files  # noqa: E402
 
 #: the state metrics compared (metrics.json keys); "lower" ones are better when small
 METRICS = {"knn_mse_ratio": "lower", "nieqa_local": "lower", "nieqa_global": "lower", "gt_corr_mean": "higher",
@@ -61,7 +62,7 @@ def spearman(a: list[float], b: list[float]) -> float:
 def pairs(folder: Path) -> tuple[dict[str, dict[str, tuple[float, float]]], list[str]]:
     """{metric: {RL column: (mean state metric, mean success rate)}} over the seeds both have, and the RL columns
     left out (no state metric of the same representation)."""
-    rl = load([folder / "rl-table2.csv"])
+    rl = load(rl_files(folder))
     # a profile's table and its pieces of other columns (table2-cpu.csv, table2-cpu-anchors.csv)
     tables = {p: load(table_files(folder, 2, p), "val") for p in ("cpu", "pretrained")}
     columns = list(dict.fromkeys(c for c, m in rl if m == "success_rate"))
@@ -90,7 +91,7 @@ def pairs(folder: Path) -> tuple[dict[str, dict[str, tuple[float, float]]], list
 
 def main(argv=None) -> int:
     folder = Path((argv if argv is not None else sys.argv[1:] or ["docs/results"])[0])
-    if not (folder / "rl-table2.csv").exists():
+    if not rl_files(folder):
         print(f"{folder}: no rl-table2.csv", file=sys.stderr)
         return 2
     table, left_out = pairs(folder)
