@@ -65,6 +65,7 @@ def test_rl_correlation_ranks_and_pairs(tmp_path, results_script):
         for col, sr in (("priors5", 0.8), ("autoencoder", 0.9), ("pixels", 0.0), ("priors5_pretrained", 0.7)):
             for seed in (0, 1):
                 w.writerow([col, seed, "eval", "success_rate", sr])
+                w.writerow([col, seed, "eval", "mean_return", 100 * sr + seed])
     with open(tmp_path / "rl-table2-anchors.csv", "w", newline="") as f:  # a piece of the RL table
         w = csv.writer(f)
         w.writerow(["column", "seed", "split", "metric", "value"])
@@ -78,6 +79,11 @@ def test_rl_correlation_ranks_and_pairs(tmp_path, results_script):
     assert table["knn_mse_ratio"] == {"priors5": (2.0, 0.8), "autoencoder": (8.0, 0.9), "inverse": (40.0, 0.5),
                                       "priors5_pretrained": (5.0, 0.7)}
     assert left_out == ["pixels"]  # the RL pixels column is the policy's own CNN, not the table's raw image
+    # the same pairs against the mean return; inverse's piece has no return rows, so it is left out there
+    table, left_out = rc.pairs(tmp_path, "mean_return")
+    assert table["knn_mse_ratio"] == {"priors5": (2.0, 80.5), "autoencoder": (8.0, 90.5),
+                                      "priors5_pretrained": (5.0, 70.5)}
+    assert left_out == ["pixels", "inverse"]
     assert rc.main([str(tmp_path)]) == 0
     best = results_script("best")
     assert "| 4 | inverse | 0.50 | 2 |" in best.report(tmp_path)  # the RL ranking reads the piece too

@@ -2,7 +2,8 @@
 
     python docs/results/rl_correlation.py [docs/results]
 
-For every RL column whose observation is a learned (or the true) state, the mean RL success rate over its seeds
+For every RL column whose observation is a learned (or the true) state, the mean RL success rate (then the mean
+return, ``OUTCOMES``) over its seeds
 (``rl-table2.csv`` and its pieces ``rl-table2-*.csv``, e.g. the anchors' columns in ``rl-table2-anchors.csv``) is
 paired with the mean of each state metric of the same representation on dataset 2's validation split, over the
 same seeds (``table2-cpu.csv`` and its pieces ``table2-cpu-*.csv``; ``table2-pretrained.csv`` for the
@@ -31,6 +32,9 @@ SOURCES = {"ground_truth": ("cpu", "ground_truth"), "priors5": ("cpu", "priors5_
            "autoencoder": ("cpu", "autoencoder"), "priors5_pretrained": ("pretrained", "priors5_freeze3"),
            "autoencoder_pretrained": ("pretrained", "autoencoder")}
 NO_STATE_METRIC = ("pixels", "random")
+#: the RL outcomes each metric is ranked against: the success rate (the table's headline), and the mean return (finer:
+#: it also counts how fast and how cleanly the button is touched)
+OUTCOMES = ("success_rate", "mean_return")
 
 
 def ranks(xs: list[float]) -> list[float]:
@@ -59,9 +63,10 @@ def spearman(a: list[float], b: list[float]) -> float:
     return num / den if den else float("nan")
 
 
-def pairs(folder: Path) -> tuple[dict[str, dict[str, tuple[float, float]]], list[str]]:
-    """{metric: {RL column: (mean state metric, mean success rate)}} over the seeds both have, and the RL columns
-    left out (no state metric of the same representation)."""
+def pairs(folder: Path, outcome: str = "success_rate") -> tuple[dict[str, dict[str, tuple[float, float]]], list[str]]:
+    """{metric: {RL column: (mean state metric, mean RL ``outcome``)}} over the seeds both have, and the RL columns
+    left out (no state metric of the same representation). ``outcome``: an RL metric of the table (success_rate,
+    mean_return)."""
     rl = load(rl_files(folder))
     # a profile's table and its pieces of other columns (table2-cpu.csv, table2-cpu-anchors.csv)
     tables = {p: load(table_files(folder, 2, p), "val") for p in ("cpu", "pretrained")}
@@ -73,7 +78,7 @@ def pairs(folder: Path) -> tuple[dict[str, dict[str, tuple[float, float]]], list
             left_out.append(col)
             continue
         profile, source = SOURCES.get(col, ("cpu", col))
-        success = rl[(col, "success_rate")]
+        success = rl.get((col, outcome), {})
         used = False
         for metric in METRICS:
             values = tables[profile].get((source, metric), {})
@@ -94,15 +99,17 @@ def main(argv=None) -> int:
     if not rl_files(folder):
         print(f"{folder}: no rl-table2.csv", file=sys.stderr)
         return 2
-    table, left_out = pairs(folder)
-    for metric, better in METRICS.items():
-        cols = table[metric]
-        rho = spearman([v[0] for v in cols.values()], [v[1] for v in cols.values()])
-        sign = "negative" if better == "lower" else "positive"
-        print(f"{metric:<18} Spearman rho {rho:+.2f} over {len(cols)} columns "
-              f"(a good predictor is {sign}): " + ", ".join(f"{c} {m:.3g}/{s:.2f}" for c, (m, s) in cols.items()))
-    if left_out:
-        print(f"left out (no state metric of the same representation): {', '.join(left_out)}")
+    for outcome in OUTCOMES:
+        table, left_out = pairs(folder, outcome)
+        print(f"against the RL {outcome} (mean over seeds; state metric/{outcome} per column):")
+        for metric, better in METRICS.items():
+            cols = table[metric]
+            rho = spearman([v[0] for v in cols.values()], [v[1] for v in cols.values()])
+            sign = "negative" if better == "lower" else "positive"
+            print(f"  {metric:<18} Spearman rho {rho:+.2f} over {len(cols)} columns (a good predictor is {sign}): "
+                  + ", ".join(f"{c} {m:.3g}/{s:.3g}" for c, (m, s) in cols.items()))
+        if left_out:
+            print(f"  left out (no state metric of the same representation, or no {outcome}): {', '.join(left_out)}")
     return 0
 
 
