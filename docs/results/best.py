@@ -65,8 +65,7 @@ def report(folder: Path, metric: str = "knn_mse_ratio", profile: str = "cpu") ->
     if rl:
         ranked = ranking(means(rl, "success_rate", None), "success_rate")
         lines.append(f"**RL table** ({', '.join(p.name for p in rl)}; mean evaluation success rate): best "
-                     f"**{ranked[0][0]}** "
-                     f"({ranked[0][1]:.2f}, {ranked[0][2]} seeds)")
+                     f"**{ranked[0][0]}** ({ranked[0][1]:.2f}, {ranked[0][2]} seeds)")
         lines.append("")
         lines.append("| rank | column | success rate | seeds |")
         lines.append("|---|---|---|---|")

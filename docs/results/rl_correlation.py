@@ -3,14 +3,13 @@
     python docs/results/rl_correlation.py [docs/results]
 
 For every RL column whose observation is a learned (or the true) state, the mean RL success rate (then the mean
-return, ``OUTCOMES``) over its seeds
-(``rl-table2.csv`` and its pieces ``rl-table2-*.csv``, e.g. the anchors' columns in ``rl-table2-anchors.csv``) is
-paired with the mean of each state metric of the same representation on dataset 2's validation split, over the
-same seeds (``table2-cpu.csv`` and its pieces ``table2-cpu-*.csv``; ``table2-pretrained.csv`` for the
-``*_pretrained`` columns). Spearman's rank correlation (average ranks for ties) over those columns is printed per
-metric with the number of columns it rests on. Columns with no state metric of the same representation
-(``pixels``: the policy's own CNN on the frame; ``random``: a random encoder not in the tables) are left out and
-named. Nothing is tuned here.
+return, ``OUTCOMES``) over its seeds (``rl-table2.csv`` and its pieces ``rl-table2-*.csv``, e.g. the anchors'
+columns in ``rl-table2-anchors.csv``) is paired with the mean of each state metric of the same representation on
+dataset 2's validation split, over the same seeds (``table2-cpu.csv`` and its pieces ``table2-cpu-*.csv``;
+``table2-pretrained.csv`` for the ``*_pretrained`` columns). Spearman's rank correlation (average ranks for ties)
+over those columns is printed per metric with the number of columns it rests on. Columns with no state metric of
+the same representation (``pixels``: the policy's own CNN on the frame; ``random``: a random encoder not in the
+tables) are left out and named. Nothing is tuned here.
 """
 
 from __future__ import annotations
