@@ -18,3 +18,6 @@ finetune_freeze: 17
 backbone:
   pool_size: 2
   frozen_cache_dir: ${data_root}/prefix_cache
+  # room for table 4's trunk outputs (18 750 frames x 80 KB in fp32, which 32-true gives on a CPU without native
+  # bf16); over the budget every training step would run the frozen trunk. The cache changes no computed value.
+  frozen_cache_mb: 4096
