@@ -7,8 +7,9 @@ eval mode, so for a *clean* input frame its output never changes during training
 pass never enters it: computing it once per frame and training the rest from the cache gives the same
 losses and weights (up to float rounding) at a fraction of the step time.
 
-Not correct when the encoder input is not a fixed function of the frame (the denoising autoencoder adds
-noise to it): the module decides (``srl.methods.encoder.EncoderModule.cache_allowed``).
+Not correct for an encoder input that is not a fixed function of the frame (the denoising autoencoder's noisy
+input): such inputs never read it (``srl.methods.encoder.EncoderModule.encode`` looks up only the batch's own
+clean frames), so the DAE trains through the whole encoder and reads the cache for its clean-frame states.
 
 ``decide(...)`` says whether to build one (``mode``: "auto" | "on" | "off", a memory budget), and
 :class:`FrozenPrefixCache` holds it: one tensor ``[N_frames, C, H, W]`` in the prefix's output dtype (bf16 under

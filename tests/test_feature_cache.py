@@ -1,5 +1,5 @@
 """Frozen-prefix cache (srl.feature_cache + EncoderModule hooks): same results as the uncached path, a clear
-fallback over the memory budget, never used where the prefix output is not constant (the DAE)."""
+fallback over the memory budget, never fed the DAE's noisy training input."""
 
 from __future__ import annotations
 
@@ -171,14 +171,26 @@ def test_cache_on_disk_is_shared_by_jobs(synthetic_dir, tmp_path, capsys):
     assert not loaded and len(cache) == 4 and torch.load(victim).shape[0] == 4
 
 
-def test_autoencoder_never_caches(synthetic_dir, capsys):
-    m = AutoencoderModule(backbone="resnet18", freeze=7, state_dim=2, frozen_cache="on", noise_std=0.1)
-    L.seed_everything(0, verbose=False)
-    dm = SRLDataModule(path=str(synthetic_dir), mode="frames", batch_size=16, seed=0)
-    built = []
-    m.on_fit_end = lambda: built.append(m.feature_cache)
-    trainer = L.Trainer(max_steps=1, limit_val_batches=0, logger=False, enable_checkpointing=False,
-                        enable_progress_bar=False, enable_model_summary=False, num_sanity_val_steps=0)
-    trainer.fit(m, datamodule=dm)
-    assert built == [None]
-    assert "not a fixed function of the frame" in capsys.readouterr().out
+def test_autoencoder_trains_uncached_and_reads_the_cache_for_clean_states(synthetic_dir, capsys):
+    """The DAE's noisy training input goes through the whole encoder whether the cache is on or off (same
+    weights after the steps); with it on, the clean-frame states (final and validation) read the cache."""
+    out, states = {}, {}
+    for mode in ("off", "on"):
+        torch.manual_seed(0)
+        m = AutoencoderModule(backbone="resnet18", freeze=7, state_dim=2, frozen_cache=mode, noise_std=0.1)
+        L.seed_everything(0, verbose=False)
+        dm = SRLDataModule(path=str(synthetic_dir), mode="frames", batch_size=16, seed=0)
+        trainer = L.Trainer(max_steps=2, limit_val_batches=0, logger=False, enable_checkpointing=False,
+                            enable_progress_bar=False, enable_model_summary=False, num_sanity_val_steps=0)
+        trainer.fit(m, datamodule=dm)
+        out[mode] = {k: v.detach().clone() for k, v in m.state_dict().items()}
+        calls = []
+        m.encoder.trainable_rest = (lambda h, orig=m.encoder.trainable_rest, calls=calls:
+                                    (calls.append(len(h)), orig(h))[1])
+        states[mode] = (torch.from_numpy(encode_frames(m, dm)), calls)
+    assert "frozen-prefix cache: on (180 frames" in capsys.readouterr().out
+    for k in out["off"]:
+        torch.testing.assert_close(out["on"][k], out["off"][k], rtol=1e-4, atol=1e-5)
+    (s_off, c_off), (s_on, c_on) = states["off"], states["on"]
+    assert c_off == [] and sum(c_on) == 180  # cached: every frame's state from the stored prefix outputs
+    torch.testing.assert_close(s_on, s_off, rtol=1e-4, atol=1e-5)

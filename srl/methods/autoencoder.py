@@ -17,7 +17,8 @@ __all__ = ["AutoencoderModule"]
 class AutoencoderModule(EncoderModule):
     """Denoising autoencoder: the same encoder to state_dim, a 5-deconvolution decoder, Gaussian noise."""
 
-    cache_allowed = False  # noise is added to the encoder input: the frozen prefix's output is not constant
+    # Training adds noise to the encoder input and runs the whole encoder (``self.dae``); the frozen-prefix cache
+    # serves only ``encode`` on clean frames: the validation states each epoch and the final states.
 
     def __init__(self, noise_std: float = 0.1, pixel_weighting: bool = False, **kw):
         super().__init__(**kw)

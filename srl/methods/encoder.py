@@ -23,13 +23,13 @@ class EncoderModule(L.LightningModule):
     start of ``fit`` the frozen layers' output is computed once for every frame of the datamodule's dataset; then
     :meth:`encode` called on a batch's ``frames`` (the batch stashed by the ``on_*_batch_start`` hooks, which
     carries the frames' dataset indices in ``frame_ids``/``index``) runs only the trainable rest of the encoder.
-    Any other input goes through the whole encoder. Kept after ``fit`` so that :meth:`encode_batch` (the final
+    Any other input goes through the whole encoder: a method whose training input is not the clean frame (the
+    DAE's noisy input) prepares it itself and calls the encoder directly, so only its clean-frame encodes (the
+    validation states, the final states) read the cache. Kept after ``fit`` so that :meth:`encode_batch` (the final
     states of every frame) reads it too. With ``frozen_cache_dir`` it is stored there under
     :func:`srl.feature_cache.cache_key` and shared by every job whose frozen prefix and frames are the same.
     """
 
-    #: False where the encoder input is not a fixed function of the frame (the DAE's noisy input).
-    cache_allowed = True
     #: the encoder's outputs per state dimension (the VAE's 2: μ and log σ²; its ``encode`` returns μ)
     outputs_per_dim = 1
 
@@ -73,10 +73,6 @@ class EncoderModule(L.LightningModule):
         data = getattr(dm, "data", None)
         mode = str(self.hparams.frozen_cache)
         if mode == "off" or data is None:
-            return
-        if not self.cache_allowed:
-            print(f"[srl-train] frozen-prefix cache: off ({type(self).__name__}: the encoder input is not a fixed "
-                  "function of the frame)")
             return
         frames, budget = data.frames, float(self.hparams.frozen_cache_mb)
         use, why = decide(self.encoder, mode, len(frames), 0, budget)
