@@ -63,7 +63,8 @@ OPTIONS = ("profile", "seeds", "columns", "jobs", "gpus", "launcher", "runner", 
            "dry_run")
 SUBDIR = "${hydra.job.num}_${column}_s${seed}"
 PLAN = ".plan.json"  # what each job of a rerun does (skip, resume, fresh), read by sweeps.job
-IGNORED_KEYS = ("threads",)  # not part of a job's config when a rerun compares it: parallelism only
+# not part of a job's config when a rerun compares it: parallelism and memory budgets, which change no computed value
+IGNORED_KEYS = ("threads", "backbone.frozen_cache_mb")
 STOP_GRACE_S = 10.0  # after SIGTERM, the jobs get this long to record themselves before SIGKILL
 
 
@@ -149,12 +150,17 @@ def _flat(x, prefix: str = "") -> dict:
     return {prefix[:-1]: x}
 
 
+def _ignored(key: str) -> bool:
+    """Whether a dotted key is, or lies under, one of ``IGNORED_KEYS``."""
+    return any(key == k or key.startswith(k + ".") for k in IGNORED_KEYS)
+
+
 def config_diff(old: dict, new: dict) -> list[str]:
     """The keys whose values differ between two job configs (unresolved, as Hydra saves them), ``key: old ->
     new``; the keys of ``IGNORED_KEYS`` are left out. A key absent on one side and null on the other is no change
     (a key added with a null default keeps the behaviour the code had without it)."""
     a, b = _flat(old), _flat(new)
-    keys = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k) and k.split(".")[0] not in IGNORED_KEYS)
+    keys = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k) and not _ignored(k))
     return [f"{k}: {a.get(k, '<absent>')} -> {b.get(k, '<absent>')}" for k in keys]
 
 

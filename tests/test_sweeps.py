@@ -522,3 +522,12 @@ def test_config_diff_treats_an_added_null_key_as_no_change():
         "priors.reconstruction_frames: <absent> -> 8"]
     assert config_diff({**old, "x": None}, old) == []
     assert config_diff(old, {**old, "lr": 0.002}) == ["lr: 0.001 -> 0.002"]
+
+
+def test_config_diff_ignores_parallelism_and_memory_budgets():
+    from sweeps.run import config_diff
+    old = {"threads": 1, "lr": 0.001, "backbone": {"freeze": 18, "frozen_cache_mb": 1024}}
+    assert config_diff(old, {**old, "threads": 2, "backbone": {"freeze": 18, "frozen_cache_mb": 4096}}) == []
+    assert config_diff(old, {**old, "backbone": {"freeze": 17, "frozen_cache_mb": 4096}}) == [
+        "backbone.freeze: 18 -> 17"]
+    assert config_diff({"threadsx": 1}, {"threadsx": 2}) == ["threadsx: 1 -> 2"]  # a prefix is not the key
