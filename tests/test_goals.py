@@ -52,6 +52,20 @@ def test_pretrained_profile_goals(tmp_path, results_script):
     assert goals.main([str(tmp_path), "--profile", "pretrained"]) == 0
 
 
+def test_a_goal_whose_column_was_not_run_is_not_checkable(tmp_path, results_script, capsys):
+    """Table 4 without its autoencoder piece: the button goal is 'not run', neither met nor failed."""
+    goals = results_script("goals")
+    _write(tmp_path / "table4-cpu.csv", {("priors5_ref_button", "knn_mse_ratio"): [12.0, 13.0],
+                                         ("pixels", "knn_mse_ratio"): [17.0, 17.0]})
+    assert [ok for ok, line in goals.check(tmp_path) if "autoencoder" in line] == [None]
+    _write(tmp_path / "table4-cpu-ae.csv", {("autoencoder", "knn_mse_ratio"): [11.0, 11.0]})
+    assert [ok for ok, line in goals.check(tmp_path) if "autoencoder" in line] == [False]  # 12.5 vs 11
+    (tmp_path / "table4-cpu-ae.csv").unlink()
+    assert goals.main([str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "not run  T4: five priors (button)" in out and "1 not checkable" in out
+
+
 def test_rl_correlation_ranks_and_pairs(tmp_path, results_script):
     """Spearman's rho with ties; the RL columns paired with the same representation's table-2 metrics."""
     rc = results_script("rl_correlation")

@@ -1,6 +1,7 @@
 """Check issue #8's goals against the committed result tables (validation split, KNN-MSE ÷ floor).
 
-    python docs/results/goals.py [docs/results]        # prints one line per goal: met / NOT met, with the numbers
+    python docs/results/goals.py [docs/results]        # prints one line per goal: met / NOT met / not run, with
+                                                    # the numbers
     python docs/results/goals.py docs/results --profile pretrained   # the same goals on table{N}-pretrained.csv,
                                                     # and issue #18's: five priors below the CPU profile's and below
                                                     # pretrained_pca
@@ -65,8 +66,12 @@ def check(folder: Path, profile: str = "cpu") -> list[tuple[bool, str]]:
                                               f"(per seed {fmt(p5)} vs {fmt(p4)})"))
     if 4 in t:
         b, ae = ratio(t[4], "priors5_ref_button"), ratio(t[4], "autoencoder")
-        res.append((mean(b) < mean(ae), f"T4: five priors (button) mean {mean(b):.2f} below the autoencoder's "
-                                        f"{mean(ae):.2f} (per seed {fmt(b)} vs {fmt(ae)})"))
+        if not ae:  # table 4 without its autoencoder column (a piece not run yet): not checkable, not failed
+            res.append((None, f"T4: five priors (button) mean {mean(b):.2f} below the autoencoder's: no autoencoder "
+                              "column in table 4"))
+        else:
+            res.append((mean(b) < mean(ae), f"T4: five priors (button) mean {mean(b):.2f} below the autoencoder's "
+                                            f"{mean(ae):.2f} (per seed {fmt(b)} vs {fmt(ae)})"))
     if 2 in t:
         sup, p5, p4, ae = (ratio(t[2], c) for c in ("supervised", "priors5_freeze3", "priors4_freeze3", "autoencoder"))
         seeds = sorted(set(sup) & set(p5) & set(p4) & set(ae))
@@ -119,8 +124,10 @@ def main(argv=None) -> int:
         p.error(f"{folder}: no table{{1,2,3,4}}-{args.profile}.csv")
     res = check(folder, args.profile)
     for ok, line in res:
-        print(("met      " if ok else "NOT met  ") + line)
-    print(f"\n{sum(ok for ok, _ in res)} of {len(res)} goals met")
+        print({True: "met      ", False: "NOT met  ", None: "not run  "}[ok] + line)
+    missing = sum(ok is None for ok, _ in res)
+    print(f"\n{sum(ok is True for ok, _ in res)} of {len(res)} goals met"
+          + (f" ({missing} not checkable: a column it needs was not run)" if missing else ""))
     return 0
 
 
