@@ -24,8 +24,11 @@ writes it (atomically: two jobs that build the same key at once both write a com
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import os
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -119,24 +122,51 @@ class FrozenPrefixCache:
     def load_or_build(cls, path: str | Path, encoder: nn.Module, frames, prepare: Callable[[Tensor], Tensor],
                       batch_size: int = 256) -> tuple[FrozenPrefixCache, bool]:
         """The cache stored at ``path`` if it holds one for ``len(frames)`` frames, else built and written there;
-        and whether it was loaded. A file that cannot be read is rebuilt (and overwritten)."""
+        and whether it was loaded. A file that cannot be read is rebuilt (and overwritten). Jobs that start at
+        once take turns to build (an exclusive lock beside the file, released when its holder ends, even by a
+        crash): the first builds the file, the others wait and read it instead of building it too."""
         path = Path(path)
-        if path.is_file():
-            try:
-                features = torch.load(path, map_location="cpu", weights_only=True)
-                if isinstance(features, Tensor) and features.shape[0] == len(frames):
-                    return cls(features), True
-            except Exception:  # a truncated or foreign file: rebuild it
-                pass
-        cache = cls.build(encoder, frames, prepare, batch_size=batch_size)
+        if (features := _read(path, len(frames))) is not None:
+            return cls(features), True
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-        torch.save(cache.features.cpu(), tmp)
-        os.replace(tmp, path)
-        return cache, False
+        with _exclusive(path.with_name(f".{path.name}.lock"), path):
+            if (features := _read(path, len(frames))) is not None:  # built while this job waited
+                return cls(features), True
+            cache = cls.build(encoder, frames, prepare, batch_size=batch_size)
+            tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+            torch.save(cache.features.cpu(), tmp)
+            os.replace(tmp, path)
+            return cache, False
 
     def lookup(self, ids: Tensor, channels_last: bool = False) -> Tensor:
         h = self.features[ids.to(self.features.device)]
         if channels_last and h.ndim == 4:
             return h.contiguous(memory_format=torch.channels_last)
         return h
+
+
+def _read(path: Path, n_frames: int) -> Tensor | None:
+    """The stored outputs at ``path`` if the file holds ``n_frames`` rows, else None (missing, truncated, foreign)."""
+    if not path.is_file():
+        return None
+    try:
+        features = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception:  # a truncated or foreign file: rebuild it
+        return None
+    return features if isinstance(features, Tensor) and features.shape[0] == n_frames else None
+
+
+@contextlib.contextmanager
+def _exclusive(lock_path: Path, what: Path):
+    """Hold an exclusive ``flock`` on ``lock_path`` (created if missing); says once on stderr when it waits."""
+    with open(lock_path, "a") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            print(f"[srl-train] frozen-prefix cache: another job is building {what}; waiting to read it",
+                  file=sys.stderr, flush=True)
+            fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)

@@ -194,3 +194,34 @@ def test_autoencoder_trains_uncached_and_reads_the_cache_for_clean_states(synthe
     (s_off, c_off), (s_on, c_on) = states["off"], states["on"]
     assert c_off == [] and sum(c_on) == 180  # cached: every frame's state from the stored prefix outputs
     torch.testing.assert_close(s_on, s_off, rtol=1e-4, atol=1e-5)
+
+
+def test_jobs_starting_at_once_build_the_cache_once(tmp_path, monkeypatch, capsys):
+    """While another job holds the build lock, load_or_build waits, then reads that job's file instead of building."""
+    import fcntl
+    import threading
+    import time
+
+    path = tmp_path / "prefix.pt"
+    builds = []
+    monkeypatch.setattr(FrozenPrefixCache, "build",
+                        classmethod(lambda cls, *a, **k: (builds.append(1), cls(torch.zeros(4, 2)))[1]))
+    frames = torch.zeros((4, 8, 8, 3), dtype=torch.uint8).numpy()
+    other = open(tmp_path / ".prefix.pt.lock", "a")  # the other job, building
+    fcntl.flock(other, fcntl.LOCK_EX)
+    got = {}
+    t = threading.Thread(target=lambda: got.update(r=FrozenPrefixCache.load_or_build(path, None, frames, None)))
+    t.start()
+    time.sleep(0.5)
+    assert t.is_alive()  # waiting for the lock
+    torch.save(torch.ones(4, 2), path)  # the other job's result
+    fcntl.flock(other, fcntl.LOCK_UN)
+    other.close()
+    t.join(10)
+    cache, loaded = got["r"]
+    assert loaded and builds == [] and torch.equal(cache.features, torch.ones(4, 2))
+    assert "another job is building" in capsys.readouterr().err
+    # no other job: built once, written, then read by the next
+    path.unlink()
+    assert FrozenPrefixCache.load_or_build(path, None, frames, None)[1] is False and builds == [1]
+    assert FrozenPrefixCache.load_or_build(path, None, frames, None)[1] is True and builds == [1]
