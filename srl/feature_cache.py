@@ -19,7 +19,8 @@ On disk (``backbone.frozen_cache_dir``): :func:`cache_key` names a cache by ever
 frames' checksum, the bytes of every parameter and buffer of the frozen prefix, the input preparation and the
 precision), so the jobs of a sweep that share a frozen pretrained trunk build it once; any change to the weights,
 the freeze depth or the data gives another key. :meth:`FrozenPrefixCache.load_or_build` reads it or builds and
-writes it (atomically: two jobs that build the same key at once both write a complete file).
+writes it (atomically, under a lock beside the file: jobs that start at once build it once, the others wait
+and read it).
 """
 
 from __future__ import annotations
