@@ -37,9 +37,10 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-__all__ = ["CACHE_MODES", "FrozenPrefixCache", "cache_key", "decide", "prefix_output"]
+__all__ = ["CACHE_MODES", "FP32", "FrozenPrefixCache", "cache_file", "cache_key", "decide", "prefix_output"]
 
 CACHE_MODES = ("auto", "on", "off")
+FP32 = "32-true"  # the precision setting of a cache computed in float32 (Lightning's name for it)
 
 
 def prefix_output(encoder: nn.Module, example: Tensor) -> Tensor:
@@ -61,6 +62,14 @@ def cache_key(encoder: nn.Module, frames_checksum: str, settings: str) -> str:
             h.update(f"{i}.{name}|{tuple(t.shape)}|{t.dtype}".encode())
             h.update(t.view(torch.uint8).numpy().tobytes() if t.numel() else b"")
     return h.hexdigest()[:32]
+
+
+def cache_file(root: str | Path, encoder: nn.Module, frames_checksum: str, normalize: str, precision: str) -> Path:
+    """Where the cache of ``encoder``'s frozen prefix over the frames with ``frames_checksum`` is stored under
+    ``root``, for input normalisation ``normalize`` and ``precision`` (e.g. :data:`FP32`, "bf16-mixed"): every user
+    of a cache (training, ``pretrained_pca``) names it here, so they find each other's files."""
+    key = cache_key(encoder, frames_checksum, f"normalize={normalize}|precision={precision}")
+    return Path(root) / f"{type(encoder).__name__}-f{int(getattr(encoder, 'freeze', 0))}-{key}.pt"
 
 
 def decide(encoder: nn.Module, mode: str, n_frames: int, bytes_per_frame: int, budget_mb: float) -> tuple[bool, str]:

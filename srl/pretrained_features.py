@@ -1,6 +1,10 @@
 """A representation with no training that a user would pick instead of learning one: the frozen features of an
 ImageNet-pretrained encoder (the way R3M-style frozen visual representations are used), reduced by PCA to
 ``state_dim`` fitted on the training frames only. Plain PyTorch and numpy (no Lightning or Hydra).
+
+Its trunk is the whole frozen trunk of the trained columns whose backbone is frozen to the same depth, so with a
+``cache_dir`` it reads (or writes) the same float32 frozen-prefix cache file (:mod:`srl.feature_cache`) instead of
+running the trunk over every frame again.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ import torch
 
 from srl.backbones import BACKBONES, build_encoder, preprocess
 from srl.baselines import PCA
+from srl.feature_cache import FP32, FrozenPrefixCache, cache_file, decide
 
 __all__ = ["PretrainedPCA", "check_backbone"]
 
@@ -51,11 +56,37 @@ class PretrainedPCA:
             raise ValueError("no frames")
         return np.concatenate(out)
 
-    def fit(self, frames, train_index) -> PretrainedPCA:
+    def cached_features(self, frames, cache_dir, frames_checksum: str, mode: str = "auto",
+                        budget_mb: float = 1024.0) -> tuple[np.ndarray | None, str]:
+        """The features of every frame from the float32 frozen-trunk cache of these frames under ``cache_dir`` (built
+        and written there when missing, for the next user), or None when the cache is off or over ``budget_mb``
+        (the rules of :func:`srl.feature_cache.decide`); and one line saying which."""
+        enc = self.encoder
+        with torch.no_grad():
+            one = enc.frozen_prefix(preprocess(torch.from_numpy(np.array(frames[:1])), self.normalize))
+        use, why = decide(enc, mode, len(frames), one[0].numel() * one.element_size(), budget_mb)
+        if not use:
+            return None, why
+        path = cache_file(cache_dir, enc, frames_checksum, self.normalize, FP32)
+        cache, loaded = FrozenPrefixCache.load_or_build(
+            path, enc, frames, lambda x: preprocess(x, self.normalize), batch_size=self.batch_size)
+        with torch.no_grad():
+            out = [torch.flatten(enc.pool(cache.features[lo:lo + self.batch_size].float()), 1).numpy()
+                   for lo in range(0, len(cache), self.batch_size)]
+        return np.concatenate(out), f"{why}; {'read from' if loaded else 'written to'} {path}"
+
+    def fit(self, frames, train_index, cache_dir=None, frames_checksum: str | None = None, cache_mode: str = "auto",
+            cache_mb: float = 1024.0) -> PretrainedPCA:
         """Fit the PCA on the features of ``frames[train_index]`` (the training frames only). The features of every
-        frame are computed once here and kept: :meth:`encode_batch` on a batch of the same dataset reads them."""
+        frame are computed once here (or read from the frozen-trunk cache: :meth:`cached_features`, when
+        ``cache_dir`` and ``frames_checksum`` are given) and kept: :meth:`encode_batch` on a batch of the same
+        dataset reads them."""
         idx = np.asarray(train_index, dtype=np.int64)
-        self._features = self.features(frames)
+        kept = None
+        if cache_dir and frames_checksum and cache_mode != "off":
+            kept, why = self.cached_features(frames, cache_dir, frames_checksum, cache_mode, cache_mb)
+            print(f"[srl-train] pretrained_pca: frozen-trunk cache {why}")
+        self._features = self.features(frames) if kept is None else kept
         self.pca.fit(self._features[idx])
         return self
 

@@ -3,12 +3,16 @@ training frames only, evaluated like any representation; its config errors are o
 
 from __future__ import annotations
 
+import lightning as L
 import numpy as np
 import pytest
 import torch
 from hydra_utils import compose_train
 
 from srl.config import ConfigError, check_config
+from srl.data import SRLDataModule
+from srl.feature_cache import FP32
+from srl.methods.priors import PriorsModule
 from srl.pretrained_features import PretrainedPCA
 from srl.training import run
 
@@ -48,3 +52,41 @@ def test_a_run_evaluates_it(synthetic_dir, tmp_path):
 def test_bad_config_names_its_key(override, key, tmp_path):
     with pytest.raises(ConfigError, match=f"^{key}: "):
         check_config(compose_train(["method=pretrained_pca", override], tmp_path))
+
+
+def test_it_reads_the_frozen_trunk_cache_that_a_trained_column_wrote(synthetic_dir, tmp_path, capsys):
+    """A trained column with the whole EfficientNet trunk frozen writes the float32 frozen-prefix cache; the
+    pretrained_pca fit of the same frames reads that file (the trunk runs on the probe frame only) and gets the
+    features it would compute; without a file it writes one; cache_mode=off computes them."""
+    store = tmp_path / "prefix_cache"
+    module = PriorsModule(weights={"temporal": 1.0, "causality": 1.0}, backbone="efficientnet_lite0", freeze=18,
+                          pretrained=True, state_dim=2, normalize="imagenet", channels_last=True, frozen_cache="on",
+                          frozen_cache_dir=str(store))
+    L.seed_everything(0, verbose=False)
+    dm = SRLDataModule(path=str(synthetic_dir), batch_size=16, groups_per_batch=2, seed=0)
+    L.Trainer(max_steps=1, limit_val_batches=0, logger=False, enable_checkpointing=False, precision=FP32,
+              enable_progress_bar=False, enable_model_summary=False, num_sanity_val_steps=0).fit(module, datamodule=dm)
+    assert "written to" in capsys.readouterr().out and len(list(store.glob("*.pt"))) == 1
+    frames, train = dm.data.frames, dm.train_frames
+    checksum = dm.data.meta["checksums"]["frames.npy"]
+
+    rep = PretrainedPCA(state_dim=2)
+    calls = []
+    orig = rep.encoder.frozen_prefix
+    rep.encoder.frozen_prefix = lambda x: (calls.append(len(x)), orig(x))[1]
+    rep.fit(frames, train, cache_dir=store, frames_checksum=checksum)
+    assert "read from" in capsys.readouterr().out and calls == [1]
+    computed = PretrainedPCA(state_dim=2).fit(frames, train, cache_dir=store, frames_checksum=checksum,
+                                              cache_mode="off")
+    assert "cache" not in capsys.readouterr().out
+    np.testing.assert_allclose(rep._features, computed._features, rtol=1e-4, atol=1e-4)
+    np.testing.assert_allclose(rep.pca.mean, computed.pca.mean, rtol=1e-4, atol=1e-5)
+
+    fresh = tmp_path / "fresh"
+    PretrainedPCA(state_dim=2).fit(frames, train, cache_dir=fresh, frames_checksum=checksum)
+    assert "written to" in capsys.readouterr().out
+    assert [p.name for p in fresh.glob("*.pt")] == [p.name for p in store.glob("*.pt")]  # the same key
+    over = PretrainedPCA(state_dim=2).fit(frames, train, cache_dir=tmp_path / "small", frames_checksum=checksum,
+                                          cache_mb=0.001)
+    assert "over backbone.frozen_cache_mb" in capsys.readouterr().out and not (tmp_path / "small").exists()
+    np.testing.assert_allclose(over._features, computed._features, rtol=1e-5, atol=1e-5)

@@ -4,14 +4,12 @@ prediction and the frozen-prefix cache. A method's system subclasses it and adds
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import lightning as L
 import numpy as np
 import torch
 
 from srl.backbones import build_encoder, preprocess
-from srl.feature_cache import FrozenPrefixCache, cache_key, decide
+from srl.feature_cache import FrozenPrefixCache, cache_file, decide
 
 __all__ = ["EncoderModule"]
 
@@ -27,7 +25,8 @@ class EncoderModule(L.LightningModule):
     DAE's noisy input) prepares it itself and calls the encoder directly, so only its clean-frame encodes (the
     validation states, the final states) read the cache. Kept after ``fit`` so that :meth:`encode_batch` (the final
     states of every frame) reads it too. With ``frozen_cache_dir`` it is stored there under
-    :func:`srl.feature_cache.cache_key` and shared by every job whose frozen prefix and frames are the same.
+    :func:`srl.feature_cache.cache_file` and shared by every job (and ``pretrained_pca``) whose frozen prefix and
+    frames are the same.
     """
 
     #: the encoder's outputs per state dimension (the VAE's 2: μ and log σ²; its ``encode`` returns μ)
@@ -97,9 +96,7 @@ class EncoderModule(L.LightningModule):
         checksum = ((data.meta or {}).get("checksums") or {}).get("frames.npy")
         if not root or not checksum:
             return None
-        settings = f"normalize={self.hparams.normalize}|precision={self.trainer.precision}"
-        key = cache_key(self.encoder, checksum, settings)
-        return Path(root) / f"{type(self.encoder).__name__}-f{self.encoder.freeze}-{key}.pt"
+        return cache_file(root, self.encoder, checksum, str(self.hparams.normalize), str(self.trainer.precision))
 
     def on_fit_end(self):
         self._batch_frames, self._batch_ids = None, None
