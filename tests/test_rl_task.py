@@ -98,3 +98,22 @@ def test_fusing_batchnorm_keeps_the_function():
         after = m.encode(x)
     assert not any(isinstance(x, torch.nn.BatchNorm2d) for x in m.modules())
     assert torch.allclose(before, after, atol=1e-4)
+
+
+def test_fusing_batchnorm_keeps_the_function_of_efficientnet():
+    """Every BatchNorm of EfficientNet-Lite0 (stem, the 16 blocks' 2 or 3, head: 49) folds into its convolution;
+    the ImageNet encoder's states stay the same (its "SAME" padding convolutions keep their class)."""
+    from srl.backbones.efficientnet import SameConv2d
+    from srl.methods.encoder import EncoderModule
+
+    torch.manual_seed(0)
+    m = EncoderModule(backbone="efficientnet_lite0", state_dim=3, freeze=18, pretrained=True,
+                      normalize="imagenet").eval()
+    x = torch.randint(0, 256, (2, 128, 128, 3), dtype=torch.uint8)
+    with torch.no_grad():
+        before = m.encode(x)
+        assert fuse_conv_bn(m) == 49
+        after = m.encode(x)
+    assert not any(isinstance(x, torch.nn.BatchNorm2d) for x in m.modules())
+    assert sum(isinstance(x, SameConv2d) and x.bias is not None for x in m.modules()) == 49
+    torch.testing.assert_close(after, before, rtol=1e-4, atol=1e-4)

@@ -135,6 +135,10 @@ def _bn(c: int) -> nn.BatchNorm2d:
 class _Stem(nn.Module):
     """Input renormalisation (fixed buffers), conv 3x3/2 (3 -> 32), BN, ReLU6."""
 
+    #: (conv, the BatchNorm right after it) attribute names: what a frozen copy may fold together
+    #: (:func:`srl.rl.encoders.fuse_conv_bn`)
+    conv_bn_pairs = (("conv", "bn"),)
+
     def __init__(self, input_norm: str) -> None:
         super().__init__()
         if input_norm not in INPUT_NORMS:
@@ -155,6 +159,8 @@ class _Stem(nn.Module):
 
 class MBConv(nn.Module):
     """Inverted residual block without squeeze-excitation (Lite): [expand, ] depthwise, project, [+ input]."""
+
+    conv_bn_pairs = (("expand_conv", "bn0"), ("depthwise_conv", "bn1"), ("project_conv", "bn2"))
 
     def __init__(self, c_in: int, c_out: int, kernel: int, stride: int, expand: int) -> None:
         super().__init__()
@@ -178,6 +184,8 @@ class MBConv(nn.Module):
 
 class _Head(nn.Module):
     """conv 1x1 (320 -> 1280), BN, ReLU6."""
+
+    conv_bn_pairs = (("conv", "bn"),)
 
     def __init__(self, c_in: int) -> None:
         super().__init__()

@@ -24,16 +24,24 @@ class RunError(ValueError):
 
 
 def fuse_conv_bn(module: torch.nn.Module) -> int:
-    """Folds every eval-mode ``BatchNorm2d`` that directly follows a ``Conv2d`` inside an ``nn.Sequential``
-    into the convolution (the same function, one layer less: the small CNN's blocks); returns how many."""
+    """Folds every eval-mode ``BatchNorm2d`` that directly follows a ``Conv2d`` into the convolution (the same
+    function, one layer less): inside an ``nn.Sequential`` (the small CNN's blocks), and the pairs a module names
+    in its ``conv_bn_pairs`` attribute (EfficientNet-Lite's stem, blocks and head); returns how many."""
     from torch.nn.utils.fusion import fuse_conv_bn_eval
 
     n = 0
-    for seq in [m for m in module.modules() if isinstance(m, torch.nn.Sequential)]:
-        for i in range(len(seq) - 1):
-            if isinstance(seq[i], torch.nn.Conv2d) and isinstance(seq[i + 1], torch.nn.BatchNorm2d):
-                seq[i] = fuse_conv_bn_eval(seq[i], seq[i + 1])
-                seq[i + 1] = torch.nn.Identity()
+    for m in list(module.modules()):
+        if isinstance(m, torch.nn.Sequential):
+            for i in range(len(m) - 1):
+                if isinstance(m[i], torch.nn.Conv2d) and isinstance(m[i + 1], torch.nn.BatchNorm2d):
+                    m[i] = fuse_conv_bn_eval(m[i], m[i + 1])
+                    m[i + 1] = torch.nn.Identity()
+                    n += 1
+        for conv, bn in getattr(m, "conv_bn_pairs", ()):
+            c, b = getattr(m, conv, None), getattr(m, bn, None)
+            if isinstance(c, torch.nn.Conv2d) and isinstance(b, torch.nn.BatchNorm2d):
+                setattr(m, conv, fuse_conv_bn_eval(c, b))
+                setattr(m, bn, torch.nn.Identity())
                 n += 1
     return n
 
