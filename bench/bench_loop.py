@@ -3,6 +3,7 @@ fwd + bwd + Adam step of the same encoder on the same batches, in every bare mod
 
     PYTHONPATH=. python bench/bench_loop.py                     # cnn and resnet18 at 64 px, 3 rounds
     PYTHONPATH=. python bench/bench_loop.py --backbones cnn --rounds 5 --data DIR
+    PYTHONPATH=. python bench/bench_loop.py --backbones efficientnet_lite0 --data128 DIR   # profile=pretrained
     make bench-loop
 
 The loop is ``srl-train``'s (same config composition, datamodule, module, precision, CSV logger; five priors,
@@ -12,6 +13,8 @@ config (``--loop-overrides`` changes them, e.g. ``channels_last=false precision=
 The bare modes and the loop are interleaved (round 1: bare modes, loop; round 2: ...), and the ratio
 loop / best bare mode is taken within each round: the table gives its median and [min-max] over rounds.
 The breakdown gives where the loop's step time goes, in ms per step (see ``loop_common.time_loop``).
+``efficientnet_lite0`` runs ``profile=pretrained``'s "3f" columns (128 px, the whole trunk frozen and its outputs
+cached): its loop reads the cache, so its bare step is the trainable part (pooling + FC head) on the trunk's outputs.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from bench.loop_common import (
     DEFAULT_DATA,
     MODES,
     build,
+    compose_cfg,
     load_avg,
     sample_batches,
     spread,
@@ -34,24 +38,35 @@ from bench.loop_common import (
 )
 from srl.build import resolve_precision
 
-BACKBONES = {"cnn": ["backbone=cnn"], "resnet18": ["backbone=resnet18"]}
-STEPS = {"cnn": (12, 3), "resnet18": (6, 2)}  # measured steps, warmup steps (loop and bare)
+BACKBONES = {"cnn": ["backbone=cnn"], "resnet18": ["backbone=resnet18"],
+             # profile=pretrained's "3f" columns: the whole trunk frozen and cached, the FC head trains (128 px)
+             "efficientnet_lite0": ["profile=pretrained", "experiment=cols/priors5_freeze3",
+                                    "backbone.frozen_cache=on"]}
+STEPS = {"cnn": (12, 3), "resnet18": (6, 2), "efficientnet_lite0": (12, 3)}  # measured steps, warmup steps
 
 
 def run_backbone(name: str, args, device: str = "cpu") -> dict:
     steps, warmup = (args.steps, args.warmup) if args.steps else STEPS[name]
     overrides = ["dataset=static_button_distractors", "priors=five", "method=priors", *BACKBONES[name],
                  *args.loop_overrides]
-    cfg, dm, module = build(overrides, args.data)
+    data = args.data128 if int(cfg_image_size(overrides)) == 128 else args.data
+    cfg, dm, module = build(overrides, data)
     batches = sample_batches(dm, 8)
+    # a loop that reads the frozen-prefix cache is compared with the bare trainable part on the prefix's outputs
+    rest = str(cfg.backbone.frozen_cache) == "on" and int(cfg.backbone.freeze) > 0
     rounds = []
     for _ in range(args.rounds):
-        bare = {m: time_bare(module, batches, m, steps, warmup, device) for m in args.modes}
-        _, dm, module = build(overrides, args.data)  # a fresh module and sampler for every loop run
+        bare = {m: time_bare(module, batches, m, steps, warmup, device, from_prefix=rest) for m in args.modes}
+        _, dm, module = build(overrides, data)  # a fresh module and sampler for every loop run
         loop = time_loop(cfg, dm, module, steps, warmup, device)
         best = max(bare, key=bare.get)
         rounds.append({"bare": bare, "loop": loop, "best": best, "ratio": loop["fps"] / bare[best]})
-    return {"name": name, "cfg": cfg, "rounds": rounds}
+    return {"name": name + (" (trainable part, cached prefix)" if rest else ""), "cfg": cfg, "rounds": rounds}
+
+
+def cfg_image_size(overrides: list[str]) -> int:
+    """The image size the config composes to with ``overrides`` (which dataset folder the run needs)."""
+    return int(compose_cfg(overrides).image_size)
 
 
 def report(results: list[dict], args, where: str) -> str:
@@ -89,7 +104,9 @@ def report(results: list[dict], args, where: str) -> str:
 def parse(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", default=DEFAULT_DATA, help="a static_button_distractors dataset folder (64 px)")
-    ap.add_argument("--backbones", default="cnn,resnet18")
+    ap.add_argument("--data128", default="data/static_button_distractors-128px",
+                    help="the same scene at 128 px, for encoders whose config is 128 px (efficientnet_lite0)")
+    ap.add_argument("--backbones", default="cnn,resnet18", help=f"comma-separated, of {', '.join(BACKBONES)}")
     ap.add_argument("--modes", default=",".join(MODES), help="bare modes to compare against")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--steps", type=int, default=0, help="measured steps (default: per encoder)")

@@ -144,8 +144,11 @@ def sample_batches(dm, n: int) -> list[torch.Tensor]:
     return out
 
 
-def time_bare(module, batches, mode: str, steps: int, warmup: int, device: str = "cpu", seed: int = 0) -> float:
-    """img/s of fwd + bwd + Adam for a fresh copy of ``module``'s encoder (same init) in ``mode``."""
+def time_bare(module, batches, mode: str, steps: int, warmup: int, device: str = "cpu", seed: int = 0,
+              from_prefix: bool = False) -> float:
+    """img/s of fwd + bwd + Adam for a fresh copy of ``module``'s encoder (same init) in ``mode``. With
+    ``from_prefix`` only its trainable part runs, on the frozen prefix's outputs for the batches (computed before
+    the timing): the bare counterpart of a loop that reads the frozen-prefix cache."""
     bf16, cl = MODES[mode]
     torch.manual_seed(seed)
     enc = type(module.encoder)(**_encoder_args(module)).to(device).train()
@@ -154,11 +157,16 @@ def time_bare(module, batches, mode: str, steps: int, warmup: int, device: str =
     xs = [preprocess(b.to(device), module.hparams.normalize, channels_last=cl) for b in batches]
     opt = torch.optim.Adam([p for p in enc.parameters() if p.requires_grad], lr=1e-4)
     dev = torch.device(device)
+    forward = enc
+    if from_prefix:
+        with torch.no_grad(), torch.autocast(dev.type, dtype=torch.bfloat16, enabled=bf16):
+            xs = [enc.frozen_prefix(x) for x in xs]
+        forward = enc.trainable_rest
 
     def step(x):
         opt.zero_grad(set_to_none=True)
         with torch.autocast(dev.type, dtype=torch.bfloat16, enabled=bf16):
-            y = enc(x)
+            y = forward(x)
         y.float().square().mean().backward()
         opt.step()
 
@@ -182,7 +190,7 @@ def sync(dev: torch.device) -> None:
 def _encoder_args(module) -> dict:
     h = module.hparams
     kw = dict(state_dim=h.state_dim, freeze=h.freeze, hidden=h.hidden, **(h.encoder_kwargs or {}))
-    if h.backbone.startswith("resnet"):
+    if h.backbone.startswith(("resnet", "efficientnet")):
         kw["pretrained"] = False  # same architecture; the weights' values do not change the speed
     return kw
 

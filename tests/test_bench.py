@@ -56,3 +56,21 @@ def test_bench_losses_smoke(synthetic_dir):
     lines = table(times)
     assert lines[2].startswith("| five priors |") and "| 1 | – |" in lines[2]
     assert lines[3].startswith("| + inverse")
+
+
+def test_bare_trainable_part_from_the_frozen_prefix(synthetic_dir, monkeypatch):
+    """For a loop that reads the frozen-prefix cache, the bare step is the trainable part on the prefix's outputs:
+    the prefix runs once per batch before the timed steps, never inside them."""
+    from srl.backbones.efficientnet import EfficientNetLiteEncoder
+
+    cfg, dm, module = build(["priors=four", "state_dim=2", "backbone=efficientnet_lite0", "backbone.freeze=18",
+                             "backbone.pretrained=false", "backbone.pool_size=2"], str(synthetic_dir))
+    batches = sample_batches(dm, 2)
+    calls = []
+    orig = EfficientNetLiteEncoder.frozen_prefix
+    monkeypatch.setattr(EfficientNetLiteEncoder, "frozen_prefix",
+                        lambda self, x: (calls.append(len(x)), orig(self, x))[1])
+    assert time_bare(module, batches, "fp32+cl", steps=3, warmup=1, from_prefix=True) > 0
+    assert calls == [len(b) for b in batches]
+    calls.clear()
+    assert time_bare(module, batches, "fp32", steps=2, warmup=1) > 0 and calls == []  # the whole encoder's forward
