@@ -156,3 +156,22 @@ def test_a_dataset_from_an_older_scene_version_is_refused(tiny_button_dir, tmp_p
     run(compose_train(base, tmp_path / "run2"))
     assert json.loads((old / "dataset.json").read_text())["generator"]["scene_version"] == 2
     assert json.loads((tmp_path / "run2" / "metrics.json").read_text())["status"] == "ok"
+
+
+def test_step_values_logged_only_on_logging_steps_are_the_same(synthetic_dir, tmp_path):
+    """The per-prior losses and pair counts are logged on the loggers' steps only (trainer.log_every_n_steps):
+    the CSV rows of a run that writes every 2nd step hold the values the every-step run writes at those steps."""
+    import csv
+
+    rows = {}
+    for every in (1, 2):
+        out = tmp_path / f"every{every}"
+        run(compose_train(["priors=five", f"dataset.dir={synthetic_dir}", "state_dim=2", "callbacks.viewer=false",
+                           "epochs=6", f"trainer.log_every_n_steps={every}",
+                           "priors.reference.tolerance=[0.5,0.5]"], out))
+        with open(out / "csv" / "metrics.csv") as f:
+            rows[every] = {int(r["step"]): r for r in csv.DictReader(f) if r.get("train/temporal")}
+    assert len(rows[1]) >= 4 and set(rows[2]) < set(rows[1]) and len(rows[2]) >= 2
+    for step, r in rows[2].items():
+        for k in ("train/loss", "train/temporal", "train/reference_point", "pairs/same_action", "pairs/reference"):
+            assert r[k] and float(r[k]) == pytest.approx(float(rows[1][step][k]), rel=1e-6), (step, k)

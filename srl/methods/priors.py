@@ -125,14 +125,37 @@ class PriorsModule(EncoderModule):
         loss = sum(self.weights.get(k, 0.0) * v for k, v in losses.items())
         bs = len(batch["idx_t"])
         self.log("train/loss", loss, prog_bar=True, batch_size=bs)
-        for k in self.enabled:
-            self.log(f"train/{k}", losses[k], batch_size=bs)
+        # the per-prior values and pair counts are step values that reach the loggers only on their steps
+        # (trainer.log_every_n_steps): kept here, logged in on_train_batch_end when the step is one of those
+        logs = {k: v.detach() if isinstance(v, torch.Tensor) else v for k, v in logs.items()}
+        self._step_logs = (bs, {k: losses[k].detach() for k in self.enabled}, logs, pairs)
+        return loss
+
+    def on_train_batch_end(self, outputs, batch, batch_idx):
+        pending, self._step_logs = getattr(self, "_step_logs", None), None
+        if pending is None or not logs_written_this_step(self.trainer):
+            return
+        bs, losses, logs, pairs = pending
+        for k, v in losses.items():
+            self.log(f"train/{k}", v, batch_size=bs)
         for k, v in logs.items():
             self.log(f"train/{k}", v, batch_size=bs)
         for k, v in pairs.items():  # pair counts; a bool label vector (episode_same) logs its number of True
             n = float(v.sum()) if v.dtype == torch.bool else float(len(v))
             self.log(f"pairs/{k}", n, batch_size=bs, reduce_fx="mean")
-        return loss
+
+
+def logs_written_this_step(trainer) -> bool:
+    """Whether the loggers write this training step's step values (Lightning's own test: every
+    ``log_every_n_steps``-th step, the step a callback stopped the training at, every step of a fast_dev_run); True
+    where that cannot be told. Valid from ``on_train_batch_end`` on, after the callbacks' hooks of the step."""
+    if getattr(trainer, "fast_dev_run", False):
+        return True
+    connector = getattr(trainer, "_logger_connector", None)
+    try:
+        return bool(connector.should_update_logs)
+    except Exception:  # noqa: BLE001 - another Lightning: log every step as before
+        return True
 
 
 def data_context(dm) -> dict:
