@@ -22,6 +22,7 @@ from lightning.pytorch.callbacks import Callback
 
 from srl.backbones import preprocess
 from srl.build import build_datamodule, build_module, resolve_precision
+from srl.methods.encoder import adam_kernel
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_DATA = "data/static_button_distractors-64px"  # the default data_root of srl-train
@@ -155,7 +156,8 @@ def time_bare(module, batches, mode: str, steps: int, warmup: int, device: str =
     if cl:
         enc = enc.to(memory_format=torch.channels_last)
     xs = [preprocess(b.to(device), module.hparams.normalize, channels_last=cl) for b in batches]
-    opt = torch.optim.Adam([p for p in enc.parameters() if p.requires_grad], lr=1e-4)
+    params = [p for p in enc.parameters() if p.requires_grad]
+    opt = torch.optim.Adam(params, lr=1e-4, **adam_kernel(params))  # the loop's Adam kernel
     dev = torch.device(device)
     forward = enc
     if from_prefix:

@@ -225,3 +225,21 @@ def test_jobs_starting_at_once_build_the_cache_once(tmp_path, monkeypatch, capsy
     path.unlink()
     assert FrozenPrefixCache.load_or_build(path, None, frames, None)[1] is False and builds == [1]
     assert FrozenPrefixCache.load_or_build(path, None, frames, None)[1] is True and builds == [1]
+
+
+def test_channels_last_keeps_the_cached_maps_in_that_layout_and_adam_is_fused(synthetic_dir):
+    """With channels_last the in-memory cache is stored channels_last (a step's rows are gathered in the layout the
+    trainable rest runs in, no conversion a step); the optimiser uses Adam's fused kernel on the CPU."""
+    from srl.methods.encoder import adam_kernel
+
+    torch.manual_seed(0)
+    m = PriorsModule(weights=WEIGHTS, backbone="resnet18", freeze=7, state_dim=2, frozen_cache="on",
+                     channels_last=True)
+    trainer = _fit(m, synthetic_dir, steps=1)
+    f = m.feature_cache.features
+    assert f.ndim == 4 and f.is_contiguous(memory_format=torch.channels_last)
+    h = m.feature_cache.lookup(torch.tensor([0, 5, 7]), channels_last=True)
+    assert h.is_contiguous(memory_format=torch.channels_last)
+    assert trainer.optimizers[0].defaults["fused"] is True
+    assert adam_kernel([torch.zeros(3, requires_grad=True)]) == {"fused": True}
+    assert adam_kernel([]) == {}

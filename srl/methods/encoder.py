@@ -86,9 +86,19 @@ class EncoderModule(L.LightningModule):
             where = self._cache_path(data)
             if where is None:
                 self.feature_cache = FrozenPrefixCache.build(self.encoder, frames, self.prepare)
+                self._cache_layout()
                 return
             self.feature_cache, loaded = FrozenPrefixCache.load_or_build(where, self.encoder, frames, self.prepare)
         print(f"[srl-train] frozen-prefix cache: {'read from' if loaded else 'written to'} {where}")
+        self._cache_layout()
+
+    def _cache_layout(self):
+        """With ``channels_last`` the cached maps are kept in that layout (the file holds them contiguous): the
+        step's rows are then gathered in the layout the trainable rest runs in, instead of converted every step
+        (the same values)."""
+        f = self.feature_cache.features
+        if self.hparams.channels_last and f.ndim == 4:
+            self.feature_cache.features = f.contiguous(memory_format=torch.channels_last)
 
     def _cache_path(self, data):
         """Where the frozen-prefix cache of ``data`` is stored (``frozen_cache_dir``), or None (memory only)."""
@@ -122,8 +132,24 @@ class EncoderModule(L.LightningModule):
 
     def configure_optimizers(self):
         params = [p for p in self.parameters() if p.requires_grad]
-        opt = torch.optim.Adam(params, lr=self.hparams.lr, weight_decay=self.hparams.weight_decay)
+        opt = torch.optim.Adam(params, lr=self.hparams.lr, weight_decay=self.hparams.weight_decay,
+                               **adam_kernel(params))
         decay = float(self.hparams.lr_decay)
         # Torch7 optim.adam's learningRateDecay (the paper's "decay of 3e-6"): lr / (1 + step * decay)
         sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda step: 1.0 / (1.0 + step * decay))
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
+
+
+def adam_kernel(params) -> dict:
+    """Adam's fused kernel (``fused=True``: one kernel for the whole update) where PyTorch has it for the parameters'
+    device and dtype, else its default. The same algorithm; its float rounding differs from the per-parameter loop
+    by about 1e-7 relative. On one CPU thread it updates EfficientNet-Lite0's 2.6 M-parameter FC head in about
+    a fifth of the time (docs/benchmarks.md section 1)."""
+    from torch.optim.optimizer import _get_fused_kernels_supported_devices
+
+    try:
+        devices = set(_get_fused_kernels_supported_devices())
+    except Exception:  # noqa: BLE001 - a PyTorch without the helper: the default kernel
+        return {}
+    ok = params and all(p.device.type in devices and p.is_floating_point() for p in params)
+    return {"fused": True} if ok else {}
