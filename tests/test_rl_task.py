@@ -84,36 +84,26 @@ def test_encoder_observation_is_the_encoders_state_of_the_frame():
     env.close()
 
 
-def test_fusing_batchnorm_keeps_the_function():
+@pytest.mark.parametrize("backbone, kwargs, size, folded", [
+    ("cnn", {}, 64, 5),
+    # stem, the 16 blocks' 2 or 3, head: 49; the ImageNet weights, whose "SAME"-padding convolutions keep their class
+    ("efficientnet_lite0", {"freeze": 18, "pretrained": True, "normalize": "imagenet"}, 128, 49),
+])
+def test_fusing_batchnorm_keeps_the_function(backbone, kwargs, size, folded):
     from srl.methods.encoder import EncoderModule
 
     torch.manual_seed(0)
-    m = EncoderModule(backbone="cnn", state_dim=3).eval()
-    for bn in [x for x in m.modules() if isinstance(x, torch.nn.BatchNorm2d)]:  # non-trivial statistics
-        bn.running_mean.uniform_(-1, 1), bn.running_var.uniform_(0.5, 2), bn.weight.data.uniform_(0.5, 2)
-    x = torch.randint(0, 256, (2, 64, 64, 3), dtype=torch.uint8)
+    m = EncoderModule(backbone=backbone, state_dim=3, **kwargs).eval()
+    if backbone == "cnn":  # non-trivial statistics (the ImageNet encoder has its own)
+        for bn in [x for x in m.modules() if isinstance(x, torch.nn.BatchNorm2d)]:
+            bn.running_mean.uniform_(-1, 1), bn.running_var.uniform_(0.5, 2), bn.weight.data.uniform_(0.5, 2)
+    convs = [x for x in m.modules() if isinstance(x, torch.nn.Conv2d)]
+    x = torch.randint(0, 256, (2, size, size, 3), dtype=torch.uint8)
     with torch.no_grad():
         before = m.encode(x)
-        assert fuse_conv_bn(m) == 5
+        assert fuse_conv_bn(m) == folded
         after = m.encode(x)
     assert not any(isinstance(x, torch.nn.BatchNorm2d) for x in m.modules())
-    assert torch.allclose(before, after, atol=1e-4)
-
-
-def test_fusing_batchnorm_keeps_the_function_of_efficientnet():
-    """Every BatchNorm of EfficientNet-Lite0 (stem, the 16 blocks' 2 or 3, head: 49) folds into its convolution;
-    the ImageNet encoder's states stay the same (its "SAME" padding convolutions keep their class)."""
-    from srl.backbones.efficientnet import SameConv2d
-    from srl.methods.encoder import EncoderModule
-
-    torch.manual_seed(0)
-    m = EncoderModule(backbone="efficientnet_lite0", state_dim=3, freeze=18, pretrained=True,
-                      normalize="imagenet").eval()
-    x = torch.randint(0, 256, (2, 128, 128, 3), dtype=torch.uint8)
-    with torch.no_grad():
-        before = m.encode(x)
-        assert fuse_conv_bn(m) == 49
-        after = m.encode(x)
-    assert not any(isinstance(x, torch.nn.BatchNorm2d) for x in m.modules())
-    assert sum(isinstance(x, SameConv2d) and x.bias is not None for x in m.modules()) == 49
+    fused = [x for x in m.modules() if isinstance(x, torch.nn.Conv2d)]
+    assert [type(c) for c in fused] == [type(c) for c in convs]  # each convolution keeps its class (its padding)
     torch.testing.assert_close(after, before, rtol=1e-4, atol=1e-4)
