@@ -71,7 +71,7 @@ class PretrainedPCA:
         cache, loaded = FrozenPrefixCache.load_or_build(
             path, enc, frames, lambda x: preprocess(x, self.normalize), batch_size=self.batch_size)
         with torch.no_grad():
-            out = [torch.flatten(enc.pool(cache.features[lo:lo + self.batch_size].float()), 1).numpy()
+            out = [enc.pooled(cache.features[lo:lo + self.batch_size].float()).numpy()
                    for lo in range(0, len(cache), self.batch_size)]
         return np.concatenate(out), f"{why}; {'read from' if loaded else 'written to'} {path}"
 

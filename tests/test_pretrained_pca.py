@@ -90,3 +90,17 @@ def test_it_reads_the_frozen_trunk_cache_that_a_trained_column_wrote(synthetic_d
                                           cache_mb=0.001)
     assert "over backbone.frozen_cache_mb" in capsys.readouterr().out and not (tmp_path / "small").exists()
     np.testing.assert_allclose(over._features, computed._features, rtol=1e-5, atol=1e-5)
+
+
+def test_the_trunk_cache_works_for_every_pretrained_backbone(synthetic_dir, tmp_path):
+    """ResNet18 (random weights here: torchvision's cannot be downloaded) through the same cache path."""
+    dm = SRLDataModule(path=str(synthetic_dir), batch_size=16, groups_per_batch=2, seed=0)
+    dm.setup("fit")
+    frames, train = dm.data.frames, dm.train_frames
+    torch.manual_seed(0)
+    cached = PretrainedPCA(state_dim=2, backbone="resnet18", pretrained=False)
+    cached.fit(frames, train, cache_dir=tmp_path, frames_checksum="abc")
+    torch.manual_seed(0)
+    computed = PretrainedPCA(state_dim=2, backbone="resnet18", pretrained=False).fit(frames, train)
+    assert len(list(tmp_path.glob("ResNetEncoder-f8-*.pt"))) == 1 and cached._features.shape[1] == 512
+    np.testing.assert_allclose(cached._features, computed._features, rtol=1e-4, atol=1e-4)

@@ -366,11 +366,15 @@ class EfficientNetLiteEncoder(FreezableEncoder):
 
     def features(self, x: Tensor) -> Tensor:
         """The pooled trunk features, ``(N, 1280 * pool_size**2)``."""
-        return torch.flatten(self.pool(self.backbone(x)), 1)
+        return self.pooled(self.backbone(x))
+
+    def pooled(self, maps: Tensor) -> Tensor:
+        """The whole trunk's output maps -> the pooled, flattened features the head reads."""
+        return torch.flatten(self.pool(maps), 1)
 
     def forward(self, x: Tensor) -> Tensor:
         return self.head(self.features(x))
 
     def trainable_rest(self, h: Tensor) -> Tensor:
         """The trunk children from ``freeze`` on, the pooling and the head."""
-        return self.head(torch.flatten(self.pool(self.backbone[self.freeze:](h)), 1))
+        return self.head(self.pooled(self.backbone[self.freeze:](h)))

@@ -93,4 +93,8 @@ class ResNetEncoder(FreezableEncoder):
         """The layers after the frozen prefix (torchvision's forward from child ``freeze`` on), then the head."""
         for name in RESNET_CHILDREN[self.freeze:]:
             h = getattr(self.backbone, name)(h)
-        return self.head(torch.flatten(self.backbone.avgpool(h), 1))
+        return self.head(self.pooled(h))
+
+    def pooled(self, maps: Tensor) -> Tensor:
+        """layer4's output maps -> the pooled, flattened 512-d features the head reads."""
+        return torch.flatten(self.backbone.avgpool(maps), 1)
