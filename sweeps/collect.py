@@ -3,6 +3,10 @@
 
 Several folders are the pieces of one table run as separate sweeps (e.g. seeds 0-2 one day, 3-4 the next): their
 manifests must agree on the table (``sweeps.folders.merge_manifests``) and their jobs are collected as one sweep.
+A piece whose folder is gone (another machine) comes back from its committed ``results.csv``: ``--rows FILE``
+(``srl-collect multirun/t3-s4 --rows docs/results/table3-cpu.csv``) counts each of its (column, seed)s as an ok
+job with those values; a (column, seed) both in a folder and in a file is an error, and learning curves are
+drawn from the folders only.
 
 Reads files only (json, yaml, csv: no torch, lightning or wandb), so it runs anywhere the sweep folder is:
 ``sweep.json`` (the manifest written by ``sweeps.run``: expected columns and seeds, the paper table), and per
@@ -94,8 +98,42 @@ def shown_path(path: Path) -> str:
     return path.name or str(path)  # outside both: the folder's name alone, not the machine's path
 
 
+def read_rows(path: str | Path) -> list[dict]:
+    """The rows of a results.csv (long format: column, seed, split, metric, value), seed an int, value a float.
+    Raises :class:`CollectError` (one line naming the file) when it is missing or not in that format."""
+    path = Path(path)
+    if not path.is_file():
+        raise CollectError(f"--rows {path}: no such file")
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        if reader.fieldnames is None or set(reader.fieldnames) != {"column", "seed", "split", "metric", "value"}:
+            raise CollectError(f"--rows {path}: not a results.csv (expected the header column,seed,split,metric,"
+                               f"value; got {','.join(reader.fieldnames or [])})")
+        try:
+            return [{"column": r["column"], "seed": int(r["seed"]), "split": r["split"], "metric": r["metric"],
+                     "value": float(r["value"])} for r in reader]
+        except (TypeError, ValueError) as e:
+            raise CollectError(f"--rows {path}: line {reader.line_num}: {e}") from None
+
+
+def jobs_from_rows(paths: list[Path]) -> list[dict]:
+    """One ok pseudo-job per (column, seed) of the given results.csv files (their folders are gone): the
+    ``metrics`` a job folder's metrics.json would hold, ``dir`` None and ``rows_file`` the file."""
+    jobs: dict[tuple[str, int], dict] = {}
+    for path in paths:
+        for r in read_rows(path):
+            key = (r["column"], r["seed"])
+            j = jobs.setdefault(key, {"column": key[0], "seed": key[1], "status": "ok", "error": None,
+                                      "dir": None, "rows_file": str(path), "metrics": {}})
+            if j["rows_file"] != str(path):
+                raise CollectError(f"--rows {path}: {key[0]}, seed {key[1]} is also in {j['rows_file']}")
+            j["metrics"].setdefault(r["split"], {})[r["metric"]] = r["value"]
+    return list(jobs.values())
+
+
 def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "train"), paper_split: str = "train",
-            paper_csv: Path = PAPER_CSV, draw: bool = True, out_dir: str | Path | None = None) -> dict:
+            paper_csv: Path = PAPER_CSV, draw: bool = True, out_dir: str | Path | None = None,
+            rows_files: list | tuple = ()) -> dict:
     """Write results.csv and results.md (and, with ``draw``, learning_curves.png and results.png: see
     ``sweeps.figures``) into ``out_dir`` (default: the sweep folder); returns a summary dict.
 
@@ -107,6 +145,8 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
     values (``train``: the paper's KNN-MSE script scored its training images).  results.csv holds every split
     a job's metrics.json has (``val``, ``train``, ``all``).  Jobs written before the train split existed have no
     ``train`` metrics: their train cells are empty.
+
+    ``rows_files``: committed results.csv files of earlier pieces whose folders are gone (:func:`jobs_from_rows`).
     """
     if paper_split not in splits:
         raise ValueError(f"paper_split {paper_split!r} is not one of the splits {splits}")
@@ -127,18 +167,31 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
             raise CollectError(f"{d}: not a sweep folder (no sweep.json, and no job folder whose "
                                ".hydra/overrides.yaml names experiment=cols/<column> and seed=)")
     found = {(j["column"], j["seed"]): j for j in jobs}
+    rows_files = [Path(x) for x in rows_files]
+    restored = jobs_from_rows(rows_files)
+    for j in restored:
+        k = (j["column"], j["seed"])
+        if k in found:
+            raise CollectError(f"--rows {j['rows_file']}: {k[0]}, seed {k[1]} is also a job folder "
+                               f"({found[k]['dir']})")
+        found[k] = j
 
     columns = [dict(c) for c in manifest.get("columns", [])]
     known = {c["column"] for c in columns}
-    for j in jobs:  # jobs the manifest did not expect still show up, after the expected columns
+    for j in jobs + restored:  # jobs the manifest did not expect still show up, after the expected columns
         if j["column"] not in known:
             columns.append({"column": j["column"], "paper": None})
             known.add(j["column"])
     seeds = list(manifest.get("seeds") or sorted({j["seed"] for j in jobs if j["seed"] is not None}))
+    seeds += sorted({j["seed"] for j in restored} - set(seeds))
+    seeds.sort()
     expected = expected_jobs({**manifest, "seeds": seeds}) if manifest else list(found)
     for k in found:
         if k not in expected:
             expected.append(k)
+    if restored:  # the restored pieces' jobs in the table's order, not after the folders' ones
+        order = [c["column"] for c in columns]
+        expected.sort(key=lambda k: (order.index(k[0]), k[1]))
 
     # results.csv (long format)
     rows = []
@@ -191,6 +244,10 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
     if table is not None:
         md.append(f"Paper table {table}. ")
     shown = ", ".join(f"`{shown_path(d)}`" for d in sweep_dirs)
+    if rows_files:
+        for f in rows_files:
+            file_seeds = sorted({j["seed"] for j in restored if j["rows_file"] == str(f)})
+            shown += f" and the rows of `{shown_path(f)}` (seeds {', '.join(map(str, file_seeds))}; no learning curves)"
     md += [f"Sweep folder{'s' if len(sweep_dirs) > 1 else ''} {shown}; started {manifest.get('started', '?')}; "
            "collected "
            f"{datetime.now().isoformat(timespec='seconds')}; {n_ok}/{len(expected)} jobs ok; splits "
@@ -203,7 +260,7 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
         md += ["| " + " | ".join(r) + " |" for r in tables[sp]]
         md.append("")
     viewers = [(col, seed, Path(found[(col, seed)]["dir"]).resolve() / "viewer.html") for col, seed in expected
-               if (col, seed) in found and (Path(found[(col, seed)]["dir"]) / "viewer.html").exists()]
+               if found.get((col, seed), {}).get("dir") and (Path(found[(col, seed)]["dir"]) / "viewer.html").exists()]
     md += [NOTE.format(paper_split=paper_split), "", "## Viewers", ""] + ([  # a relative link per job's viewer.html
         f"- {col}, seed {seed}: [viewer.html]({os.path.relpath(path, sweep_dir.resolve())})"
         for col, seed, path in viewers]
@@ -243,6 +300,9 @@ def main(argv=None) -> int:
     p.add_argument("--paper-split", default="train", choices=list(SPLITS),
                    help="the split the paper's values are shown beside (default: train)")
     p.add_argument("--paper", default=str(PAPER_CSV), help="paper values (default: sweeps/paper_tables.csv)")
+    p.add_argument("--rows", action="append", default=[], metavar="CSV",
+                   help="the committed results.csv of an earlier piece whose folder is gone (repeatable): its "
+                   "(column, seed)s count as ok jobs with those values")
     p.add_argument("--strict", action="store_true", help="exit 1 when a job is missing or failed")
     p.add_argument("--quiet", action="store_true", help="do not print results.md")
     p.add_argument("--no-figures", action="store_true", help="do not draw learning_curves.png and results.png")
@@ -260,7 +320,7 @@ def main(argv=None) -> int:
         return 2
     try:
         summary = collect(sweep_dirs, splits=splits, paper_split=args.paper_split, paper_csv=Path(args.paper),
-                          draw=not args.no_figures, out_dir=args.out)
+                          draw=not args.no_figures, out_dir=args.out, rows_files=args.rows)
     except CollectError as e:
         print(f"srl-collect: error: {e}", file=sys.stderr)
         return 2

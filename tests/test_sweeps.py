@@ -284,6 +284,46 @@ def test_collector_merges_the_pieces_of_one_table(tmp_path):
     assert "srl-collect: error: the sweep folders disagree on 'name'" in p.stderr
 
 
+def test_collector_restores_a_piece_from_its_committed_csv(tmp_path):
+    """A piece whose folder is gone comes back from its results.csv (``--rows``): the table is the one the two
+    folders give; a (column, seed) both in a folder and in the file, or a file that is not a results.csv, is the
+    user's error, one line naming the file."""
+    cols = [{"column": "ground_truth", "paper": "ground_truth"}, {"column": "priors5_freeze3", "paper": "priors5"}]
+    first, second = tmp_path / "s01", tmp_path / "s2"
+    for folder, seeds in ((first, [0, 1]), (second, [2])):
+        folder.mkdir()
+        (folder / "sweep.json").write_text(json.dumps({
+            "name": "t", "table": 2, "dataset": "d", "profile": "cpu", "columns": cols, "seeds": seeds,
+            "started": str(seeds), "expected": [{"column": c["column"], "seed": s} for c in cols for s in seeds]}))
+        for s in seeds:
+            _job(folder, f"{s}_gt", "ground_truth", s, {"status": "ok", "val": {"knn_mse_ratio": 1.0},
+                                                        "train": {"knn_mse": 0.25 * s}})
+            _job(folder, f"{s}_p5", "priors5_freeze3", s, {"status": "ok", "val": {"knn_mse_ratio": 2.0 * (s + 1)}})
+    both = collect([first, second], out_dir=tmp_path / "both", draw=False)
+    collect(first, out_dir=tmp_path / "committed", draw=False)  # seeds 0-1's results.csv; then the folder goes
+    restored = collect(second, out_dir=tmp_path / "restored", draw=False,
+                       rows_files=[tmp_path / "committed" / "results.csv"])
+    assert restored["expected"] == both["expected"] == 6 and restored["ok"] == 6
+    def rows(path):
+        return sorted(tuple(r.values()) for r in _csv(path))
+
+    assert rows(tmp_path / "restored" / "results.csv") == rows(tmp_path / "both" / "results.csv")
+    md = (tmp_path / "restored" / "results.md").read_text()
+    assert _section(md, "val") == _section((tmp_path / "both" / "results.md").read_text(), "val")
+    ratio = next(x for x in _section(md, "val").splitlines() if x.startswith("| KNN-MSE ÷ GT floor |")).split("|")
+    assert ratio[3].strip() == "4.00 ± 2.00 (3)"  # seeds 0, 1 from the file, seed 2 from the folder
+    assert "and the rows of `" in md and "results.csv` (seeds 0, 1; no learning curves)" in md
+    # the user's errors: one line, exit 2
+    bad = tmp_path / "bad.csv"
+    bad.write_text("column,seed,value\nx,0,1\n")
+    for rows, expect in ((tmp_path / "both" / "results.csv", "ground_truth, seed 2 is also a job folder"),
+                         (bad, "not a results.csv"), (tmp_path / "nope.csv", "no such file")):
+        p = subprocess.run([sys.executable, "-m", "sweeps.collect", str(second), "--rows", str(rows), "--quiet",
+                            "--out", str(tmp_path / "x")], cwd=ROOT, capture_output=True, text=True)
+        assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
+        assert p.stderr.startswith(f"srl-collect: error: --rows {rows}") and expect in p.stderr, p.stderr
+
+
 # ------------------------------------------------------------------------------------ resume, stop, status
 def _alive(pid: int) -> bool:
     try:
