@@ -12,7 +12,10 @@ counts the threads' spin-waits for a descheduled sibling). The table gives each 
 [min-max] over ``--rounds`` × ``--steps`` steps, and its ratio to the five priors' step on the same batch, timed
 just before it (paired ratios: a slow change of the load cancels out), median [quartiles]. The goal of issue 19:
 each added loss at most 10 % of the five-prior step. ``--data``: a 64 px dataset folder (default:
-``data/small_button-64px``, generated when missing, as ``srl-train`` does).
+``data/small_button-64px``, generated when missing, as ``srl-train`` does). ``--only "five priors,+ reconstruction
+of 8 frames"`` times a subset of the rows. A last row times the reconstruction's decoder alone (forward, MSE and
+backward on 8 states, no encoder, no Adam), interleaved with the others and paired with the same five-prior step:
+the floor of what decoding 8 frames can cost with this decoder.
 """
 
 from __future__ import annotations
@@ -67,10 +70,22 @@ def train_step(module, opt, batch, autocast: bool) -> float:
     return float(loss.detach())
 
 
+DECODER_ROW = "decoder alone, 8 frames"
+
+
+def decoder_step(decoder, z: torch.Tensor, target: torch.Tensor, autocast: bool) -> None:
+    """The reconstruction's decoder alone: forward on the states ``z``, MSE to ``target``, backward."""
+    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=autocast):
+        loss = (decoder(z).float() - target).square().mean()
+    loss.backward()
+
+
 def measure(data: Path, rounds: int, steps: int, warmup: int, rows: dict[str, list[str]] | None = None,
-            extra: list[str] | None = None, clock=time.perf_counter) -> tuple[dict[str, list[float]], dict]:
+            extra: list[str] | None = None, clock=time.perf_counter,
+            decoder: bool = False) -> tuple[dict[str, list[float]], dict]:
     """{row: [ms of each timed step, in the same order for every row]} and what was measured (frames a step,
-    precision). ``clock``: ``time.perf_counter`` (wall) or ``time.process_time`` (this process's CPU time)."""
+    precision). ``clock``: ``time.perf_counter`` (wall) or ``time.process_time`` (this process's CPU time).
+    ``decoder``: also the row :data:`DECODER_ROW` (:func:`decoder_step` of a fresh reconstruction decoder)."""
     rows = rows or ADDED
     systems, batches, info = {}, None, {}
     for label, overrides in rows.items():
@@ -92,12 +107,27 @@ def measure(data: Path, rounds: int, steps: int, warmup: int, rows: dict[str, li
         for i in range(warmup):
             train_step(module, opt, batches[i % len(batches)], autocast)
     times = {label: [] for label in systems}
+    if decoder:
+        from srl.autoencoder import ConvDecoder
+
+        module = next(iter(systems.values()))[0]
+        dec = ConvDecoder(int(module.hparams.state_dim), int(module.hparams.image_size)).train()
+        gen = torch.Generator().manual_seed(0)
+        z = torch.randn(8, int(module.hparams.state_dim), generator=gen)
+        target = module.prepare(batches[0]["frames"][:8]).float()
+        for _ in range(warmup):
+            decoder_step(dec, z, target, autocast)
+        times[DECODER_ROW] = []
     for _ in range(rounds):
         for b in batches:  # interleaved step by step: a change of the machine's load hits every configuration
             for label, (module, opt) in systems.items():
                 t = clock()
                 train_step(module, opt, b, autocast)
                 times[label].append(1e3 * (clock() - t))
+            if decoder:
+                t = clock()
+                decoder_step(dec, z, target, autocast)
+                times[DECODER_ROW].append(1e3 * (clock() - t))
     return times, info
 
 
@@ -119,7 +149,9 @@ def table(times: dict[str, list[float]]) -> list[str]:
         med = statistics.median(ts)
         if base and label != "five priors":
             q1, ratio, q3 = _quartiles([x / b for x, b in zip(ts, base, strict=True)])
-            cell, added = f"{ratio:.3f} [{q1:.3f}-{q3:.3f}]", f"{100 * (ratio - 1):+.1f} %"
+            # the decoder row is a part of a step, not a step: its whole time is what it adds
+            added = 100 * (ratio if label == DECODER_ROW else ratio - 1)
+            cell, added = f"{ratio:.3f} [{q1:.3f}-{q3:.3f}]", f"{added:+.1f} %"
         else:
             cell, added = "1", "–"
         out.append(f"| {label} | {med:.1f} [{min(ts):.1f}-{max(ts):.1f}] | {cell} | {added} |")
@@ -136,13 +168,23 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--clock", choices=("cpu", "wall"), default="wall",
                     help="wall: wall seconds (default); cpu: the process's CPU seconds, steadier on a loaded machine "
                          "with --threads 1 (with more threads it also counts their spin-waits)")
+    ap.add_argument("--only", default=None, help="comma-separated row labels to time (default: every row); "
+                    f"known: {', '.join(ADDED)}")
     ap.add_argument("overrides", nargs="*", help="srl-train overrides for every configuration (e.g. state_dim=2)")
     args = ap.parse_args(argv)
+    rows = ADDED
+    if args.only:
+        labels = [x.strip() for x in args.only.split(",") if x.strip()]
+        unknown = [x for x in labels if x not in ADDED]
+        if unknown:
+            ap.error(f"--only: unknown row {unknown[0]!r} (known: {', '.join(ADDED)})")
+        rows = {"five priors": [], **{k: ADDED[k] for k in labels}}
     torch.set_num_threads(args.threads)
     data = ensure_data(Path(args.data))
     load_before = load_avg()
     clock = time.process_time if args.clock == "cpu" else time.perf_counter
-    times, info = measure(data, args.rounds, args.steps, args.warmup, extra=args.overrides, clock=clock)
+    times, info = measure(data, args.rounds, args.steps, args.warmup, rows=rows, extra=args.overrides, clock=clock,
+                          decoder=True)
     print(f"\n## Step time: five priors + srl-zoo's model losses ({data.name}, small CNN 64 px, "
           f"{info['transitions']:.0f} transitions = {info['frames']:.0f} distinct frames a step, {info['precision']}, "
           f"{args.threads} torch threads, {args.clock} clock, {args.rounds} rounds of {args.steps} steps interleaved "

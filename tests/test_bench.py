@@ -47,15 +47,18 @@ def test_bench_gpu_cpu_smoke(synthetic_dir, capsys):
 
 
 def test_bench_losses_smoke(synthetic_dir):
-    from bench.bench_losses import ADDED, measure, table
+    from bench.bench_losses import ADDED, DECODER_ROW, measure, table
 
     rows = {k: ADDED[k] for k in ("five priors", "+ inverse", "+ reconstruction")}
     times, info = measure(synthetic_dir, rounds=1, steps=1, warmup=1, rows=rows,
-                          extra=["state_dim=2", "priors.reference.tolerance=[0.5,0.5]"])
-    assert set(times) == set(rows) and all(t[0] > 0 for t in times.values()) and info["frames"] > 0
+                          extra=["state_dim=2", "priors.reference.tolerance=[0.5,0.5]"], decoder=True)
+    assert set(times) == {*rows, DECODER_ROW} and all(t[0] > 0 for t in times.values()) and info["frames"] > 0
     lines = table(times)
     assert lines[2].startswith("| five priors |") and "| 1 | – |" in lines[2]
     assert lines[3].startswith("| + inverse")
+    # the decoder row is a part of a step: what it adds is its whole paired ratio
+    ratio = times[DECODER_ROW][0] / times["five priors"][0]
+    assert lines[-1].startswith(f"| {DECODER_ROW} |") and lines[-1].endswith(f"| {100 * ratio:+.1f} % |")
 
 
 def test_bare_trainable_part_from_the_frozen_prefix(synthetic_dir, monkeypatch):
