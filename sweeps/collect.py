@@ -183,8 +183,8 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
             columns.append({"column": j["column"], "paper": None})
             known.add(j["column"])
     seeds = list(manifest.get("seeds") or sorted({j["seed"] for j in jobs if j["seed"] is not None}))
-    seeds += sorted({j["seed"] for j in restored} - set(seeds))
-    seeds.sort()
+    if restored:
+        seeds = sorted(set(seeds) | {j["seed"] for j in restored})
     expected = expected_jobs({**manifest, "seeds": seeds}) if manifest else list(found)
     for k in found:
         if k not in expected:
@@ -244,10 +244,9 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
     if table is not None:
         md.append(f"Paper table {table}. ")
     shown = ", ".join(f"`{shown_path(d)}`" for d in sweep_dirs)
-    if rows_files:
-        for f in rows_files:
-            file_seeds = sorted({j["seed"] for j in restored if j["rows_file"] == str(f)})
-            shown += f" and the rows of `{shown_path(f)}` (seeds {', '.join(map(str, file_seeds))}; no learning curves)"
+    for f in rows_files:
+        file_seeds = sorted({j["seed"] for j in restored if j["rows_file"] == str(f)})
+        shown += f" and the rows of `{shown_path(f)}` (seeds {', '.join(map(str, file_seeds))}; no learning curves)"
     md += [f"Sweep folder{'s' if len(sweep_dirs) > 1 else ''} {shown}; started {manifest.get('started', '?')}; "
            "collected "
            f"{datetime.now().isoformat(timespec='seconds')}; {n_ok}/{len(expected)} jobs ok; splits "
