@@ -74,7 +74,9 @@ DECODER_ROW = "decoder alone, 8 frames"
 
 
 def decoder_step(decoder, z: torch.Tensor, target: torch.Tensor, autocast: bool) -> None:
-    """The reconstruction's decoder alone: forward on the states ``z``, MSE to ``target``, backward."""
+    """The reconstruction's decoder alone: forward on the states ``z``, MSE to ``target``, backward (its gradients
+    cleared first, as :func:`train_step` does, so that no step accumulates into the last one's)."""
+    decoder.zero_grad(set_to_none=True)
     with torch.autocast("cpu", dtype=torch.bfloat16, enabled=autocast):
         loss = (decoder(z).float() - target).square().mean()
     loss.backward()
