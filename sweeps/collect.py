@@ -34,6 +34,7 @@ from pathlib import Path
 from sweeps import figures
 from sweeps.folders import CollectError, expected_jobs, find_jobs, merge_manifests
 from sweeps.paper import PAPER_CSV, load_paper
+from sweeps.rows import read_rows
 
 # (row label, metrics.json key, paper_tables.csv column or "ratio" for paper knn_mse / paper GT knn_mse)
 ROWS = [
@@ -96,24 +97,6 @@ def shown_path(path: Path) -> str:
         if path.is_relative_to(base.resolve()):
             return str(path.relative_to(base.resolve()))
     return path.name or str(path)  # outside both: the folder's name alone, not the machine's path
-
-
-def read_rows(path: str | Path) -> list[dict]:
-    """The rows of a results.csv (long format: column, seed, split, metric, value), seed an int, value a float.
-    Raises :class:`CollectError` (one line naming the file) when it is missing or not in that format."""
-    path = Path(path)
-    if not path.is_file():
-        raise CollectError(f"--rows {path}: no such file")
-    with open(path, newline="") as f:
-        reader = csv.DictReader(f)
-        if reader.fieldnames is None or set(reader.fieldnames) != {"column", "seed", "split", "metric", "value"}:
-            raise CollectError(f"--rows {path}: not a results.csv (expected the header column,seed,split,metric,"
-                               f"value; got {','.join(reader.fieldnames or [])})")
-        try:
-            return [{"column": r["column"], "seed": int(r["seed"]), "split": r["split"], "metric": r["metric"],
-                     "value": float(r["value"])} for r in reader]
-        except (TypeError, ValueError) as e:
-            raise CollectError(f"--rows {path}: line {reader.line_num}: {e}") from None
 
 
 def jobs_from_rows(paths: list[Path]) -> list[dict]:

@@ -1,6 +1,6 @@
 """Collect ``srl-rl`` jobs (every ``rl.json`` under a folder) into the long format of the results tables.
 
-    python -m sweeps.collect_rl <folder> [--out rl-table.csv] [--md rl-table.md]
+    python -m sweeps.collect_rl <folder> [--out rl-table.csv] [--md rl-table.md] [--rows committed.csv ...]
 
 ``--out`` (default ``<folder>/rl-results.csv``): one row per (column, seed, split, metric) of every ok job,
 ``split`` = ``eval`` (the fixed evaluation episodes), ``metric`` in ``success_rate``, ``mean_return``.
@@ -8,6 +8,10 @@
 listed, not counted; so are the jobs that a ``sweep.json`` in the folder (an RL sweep's manifest,
 ``sweeps.rl_run``) expected and that left no ``rl.json``, and the rows follow its column order. The column
 of a job is the ``column`` its ``rl.json`` records (``srl.rl.job.column_name``).
+
+``--rows`` (repeatable): a committed rl-results.csv of an earlier piece whose folder is gone (e.g. seeds 0-1,
+when the folder holds seed 2): its rows are written with the folder's, and the markdown names the file and its
+seeds. A (column, seed) in two places (the folder and a file, or two files) is refused: one line, exit 2.
 """
 
 from __future__ import annotations
@@ -19,6 +23,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
+from sweeps.folders import CollectError
+from sweeps.rows import read_rows
 
 METRICS = ("success_rate", "mean_return")
 
@@ -58,11 +65,37 @@ def missing(folder: str | Path, rows: list[dict]) -> list[str]:
     return out
 
 
-def write_results(folder: str | Path, out: str | Path | None = None, md_path: str | Path | None = None):
+def restored_rows(paths: list | tuple, folder_rows: list[dict] = ()) -> tuple[list[dict], dict[str, list[int]]]:
+    """(rows, {file: its seeds}) of committed rl-results.csv files. Raises :class:`CollectError` (one line) for a
+    row that is not an RL result (split ``eval``, a metric of :data:`METRICS`) or a (column, seed) that is also in
+    another file or in ``folder_rows``."""
+    seen = {(r["column"], r["seed"]): "the folder" for r in folder_rows}
+    rows, seeds = [], {}
+    for path in map(str, paths):
+        file_rows = read_rows(path)
+        for r in file_rows:
+            if r["split"] != "eval" or r["metric"] not in METRICS:
+                raise CollectError(f"--rows {path}: {r['column']}, seed {r['seed']}: {r['split']}/{r['metric']} is "
+                                   f"not an RL result (expected split eval, metrics {', '.join(METRICS)})")
+        for key in dict.fromkeys((r["column"], r["seed"]) for r in file_rows):
+            if key in seen:
+                raise CollectError(f"--rows {path}: {key[0]}, seed {key[1]} is also in {seen[key]}")
+            seen[key] = path
+        rows += file_rows
+        seeds[path] = sorted({r["seed"] for r in file_rows})
+    return rows, seeds
+
+
+def write_results(folder: str | Path, out: str | Path | None = None, md_path: str | Path | None = None,
+                  rows_files: list | tuple = ()):
     """Writes the CSV and the markdown table (failed and missing jobs listed under it); returns
-    (rows, problems, markdown)."""
+    (rows, problems, markdown). ``rows_files``: committed rl-results.csv files whose rows join the folder's
+    (:func:`restored_rows`)."""
     folder = Path(folder)
     rows, failed = collect(folder)
+    restored, file_seeds = restored_rows(rows_files, rows)
+    if restored:
+        rows = sorted(rows + restored, key=lambda r: (r["column"], r["seed"], METRICS.index(r["metric"])))
     problems = failed + missing(folder, rows)
     order = rl_manifest(folder).get("columns")
     if order:  # the sweep's column order
@@ -73,6 +106,9 @@ def write_results(folder: str | Path, out: str | Path | None = None, md_path: st
         w.writeheader()
         w.writerows(rows)
     md = table(rows) if rows else "(no ok jobs)"
+    if file_seeds:
+        md += "\n\nRows restored from committed files (no folder):\n" + "\n".join(
+            f"- `{f}`: seeds {', '.join(map(str, s))}" for f, s in file_seeds.items())
     if problems:
         md += "\n\nMissing or failed jobs:\n" + "\n".join(f"- {x}" for x in problems)
     Path(md_path or folder / "rl-results.md").write_text(md + "\n")
@@ -97,11 +133,17 @@ def main(argv=None) -> int:
     p.add_argument("folder")
     p.add_argument("--out", default=None)
     p.add_argument("--md", default=None)
+    p.add_argument("--rows", action="append", default=[], metavar="CSV",
+                   help="the committed rl-results.csv of an earlier piece whose folder is gone (repeatable)")
     args = p.parse_args(argv)
     folder = Path(args.folder)
     if not folder.is_dir():
         p.error(f"{folder}: no such folder")
-    rows, problems, md = write_results(folder, args.out, args.md)
+    try:
+        rows, problems, md = write_results(folder, args.out, args.md, rows_files=args.rows)
+    except CollectError as e:
+        print(f"{p.prog}: error: {e}", file=sys.stderr)
+        return 2
     print(md)
     print(f"written {args.out or folder / 'rl-results.csv'} ({len(rows)} rows)")
     return 1 if problems else 0

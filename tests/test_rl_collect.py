@@ -43,3 +43,26 @@ def test_missing_folder_is_refused(tmp_path):
     with pytest.raises(SystemExit) as e:
         main([str(tmp_path / "nowhere")])
     assert e.value.code == 2
+
+
+def test_rows_restore_an_earlier_piece_from_its_committed_csv(tmp_path, capsys):
+    whole, piece, old = tmp_path / "whole", tmp_path / "piece", tmp_path / "old"
+    for seed, (success, ret) in enumerate([(1.0, 80.0), (0.5, 30.0), (0.75, 55.0)]):
+        _job(whole, f"gt{seed}", "ground_truth", seed, success, ret)
+        _job(piece if seed == 2 else old, f"gt{seed}", "ground_truth", seed, success, ret)
+    assert main([str(old), "--out", str(tmp_path / "old.csv")]) == 0  # seeds 0-1, committed; their folders go
+    assert main([str(whole)]) == 0
+    assert main([str(piece), "--rows", str(tmp_path / "old.csv")]) == 0
+    assert (piece / "rl-results.csv").read_text() == (whole / "rl-results.csv").read_text()
+    md = (piece / "rl-results.md").read_text()
+    assert "| ground_truth | 0.75 ± 0.25 | 55 ± 25 | 3 |" in md and "old.csv`: seeds 0, 1" in md
+    capsys.readouterr()
+    # a (column, seed) in the folder and in the file: one line, exit 2
+    assert main([str(whole), "--rows", str(tmp_path / "old.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "ground_truth, seed 0 is also in the folder" in err
+    # a results.csv of a table (val split) is not an RL result
+    table = tmp_path / "table.csv"
+    table.write_text("column,seed,split,metric,value\npixels,0,val,knn_mse,0.1\n")
+    assert main([str(piece), "--out", str(tmp_path / "x.csv"), "--rows", str(table)]) == 2
+    assert "not an RL result" in capsys.readouterr().err
