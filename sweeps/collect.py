@@ -32,7 +32,7 @@ from datetime import datetime
 from pathlib import Path
 
 from sweeps import figures
-from sweeps.folders import CollectError, expected_jobs, find_jobs, merge_manifests
+from sweeps.folders import CollectError, expected_jobs, find_jobs, merge_manifests, shown_path
 from sweeps.paper import PAPER_CSV, load_paper
 from sweeps.rows import read_rows
 
@@ -87,16 +87,6 @@ def cell(values: list[float], paper: float | None) -> str:
     if bad:
         text += f" [{bad} non-finite]"
     return text + (f" · paper {fmt(paper)}" if paper is not None else "")
-
-
-def shown_path(path: Path) -> str:
-    """``path`` relative to the project root (else to the working directory), as results.md shows it: a
-    committed table does not carry the folder of the machine it ran on."""
-    path = Path(path).resolve()
-    for base in (PAPER_CSV.parent.parent, Path.cwd()):
-        if path.is_relative_to(base.resolve()):
-            return str(path.relative_to(base.resolve()))
-    return path.name or str(path)  # outside both: the folder's name alone, not the machine's path
 
 
 def jobs_from_rows(paths: list[Path]) -> list[dict]:

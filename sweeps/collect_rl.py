@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sweeps.folders import CollectError
+from sweeps.folders import CollectError, shown_path
 from sweeps.rows import read_rows
 
 METRICS = ("success_rate", "mean_return")
@@ -108,7 +108,7 @@ def write_results(folder: str | Path, out: str | Path | None = None, md_path: st
     md = table(rows) if rows else "(no ok jobs)"
     if file_seeds:
         md += "\n\nRows restored from committed files (no folder):\n" + "\n".join(
-            f"- `{f}`: seeds {', '.join(map(str, s))}" for f, s in file_seeds.items())
+            f"- `{shown_path(f)}`: seeds {', '.join(map(str, s))}" for f, s in file_seeds.items())
     if problems:
         md += "\n\nMissing or failed jobs:\n" + "\n".join(f"- {x}" for x in problems)
     Path(md_path or folder / "rl-results.md").write_text(md + "\n")

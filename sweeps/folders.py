@@ -206,3 +206,13 @@ def job_state(job_dir: Path, result: str = "metrics.json") -> dict:
     else:
         out.update(state="failed", reason=record.get("error") or f"{result} status {status!r}")
     return out
+
+
+def shown_path(path: str | Path) -> str:
+    """``path`` relative to the project root (else to the working directory), as the collectors' markdown shows
+    it: a committed table does not carry the folder of the machine it ran on."""
+    path = Path(path).resolve()
+    for base in (Path(__file__).resolve().parent.parent, Path.cwd()):
+        if path.is_relative_to(base.resolve()):
+            return str(path.relative_to(base.resolve()))
+    return path.name or str(path)  # outside both: the folder's name alone, not the machine's path
