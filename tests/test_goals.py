@@ -60,6 +60,10 @@ def test_a_goal_whose_column_was_not_run_is_not_checkable(tmp_path, results_scri
     assert [ok for ok, line in goals.check(tmp_path) if "autoencoder" in line] == [None]
     _write(tmp_path / "table4-cpu-ae.csv", {("autoencoder", "knn_mse_ratio"): [11.0, 11.0]})
     assert [ok for ok, line in goals.check(tmp_path) if "autoencoder" in line] == [False]  # 12.5 vs 11
+    # an autoencoder piece with fewer seeds is compared on the seeds both columns have, and says so
+    _write(tmp_path / "table4-cpu-ae.csv", {("autoencoder", "knn_mse_ratio"): [12.5]})
+    assert [(ok, line.endswith("seeds 0 only)")) for ok, line in goals.check(tmp_path) if "autoencoder" in line] == [
+        (True, True)]  # 12.0 < 12.5 on seed 0; the mean over both seeds (12.5) would not be below it
     (tmp_path / "table4-cpu-ae.csv").unlink()
     assert goals.main([str(tmp_path)]) == 0
     out = capsys.readouterr().out

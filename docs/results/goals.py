@@ -69,9 +69,13 @@ def check(folder: Path, profile: str = "cpu") -> list[tuple[bool, str]]:
         if not ae:  # table 4 without its autoencoder column (a piece not run yet): not checkable, not failed
             res.append((None, f"T4: five priors (button) mean {mean(b):.2f} below the autoencoder's: no autoencoder "
                               "column in table 4"))
-        else:
-            res.append((mean(b) < mean(ae), f"T4: five priors (button) mean {mean(b):.2f} below the autoencoder's "
-                                            f"{mean(ae):.2f} (per seed {fmt(b)} vs {fmt(ae)})"))
+        else:  # the means over the seeds both columns have (the autoencoder may be a piece with fewer seeds)
+            seeds = sorted(set(b) & set(ae))
+            bb, aa = ({s: d[s] for s in seeds} for d in (b, ae))
+            only = "" if set(seeds) == set(b) == set(ae) else f", seeds {','.join(map(str, seeds))} only"
+            res.append((bool(seeds) and mean(bb) < mean(aa),
+                        f"T4: five priors (button) mean {mean(bb):.2f} below the autoencoder's {mean(aa):.2f} "
+                        f"(per seed {fmt(bb)} vs {fmt(aa)}{only})"))
     if 2 in t:
         sup, p5, p4, ae = (ratio(t[2], c) for c in ("supervised", "priors5_freeze3", "priors4_freeze3", "autoencoder"))
         seeds = sorted(set(sup) & set(p5) & set(p4) & set(ae))
