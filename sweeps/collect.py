@@ -32,7 +32,7 @@ from datetime import datetime
 from pathlib import Path
 
 from sweeps import figures
-from sweeps.folders import CollectError, expected_jobs, find_jobs, merge_manifests, shown_path
+from sweeps.folders import CollectError, definition_order, expected_jobs, find_jobs, merge_manifests, shown_path
 from sweeps.paper import PAPER_CSV, load_paper
 from sweeps.rows import read_rows
 
@@ -155,6 +155,9 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
         if j["column"] not in known:
             columns.append({"column": j["column"], "paper": None})
             known.add(j["column"])
+    if restored or len(sweep_dirs) > 1:  # pieces of one table: its definition's column order, unknown ones after
+        order = definition_order(manifest.get("name"))
+        columns.sort(key=lambda c: order.index(c["column"]) if c["column"] in order else len(order))
     seeds = list(manifest.get("seeds") or sorted({j["seed"] for j in jobs if j["seed"] is not None}))
     if restored:
         seeds = sorted(set(seeds) | {j["seed"] for j in restored})

@@ -324,6 +324,30 @@ def test_collector_restores_a_piece_from_its_committed_csv(tmp_path):
         assert p.stderr.startswith(f"srl-collect: error: --rows {rows}") and expect in p.stderr, p.stderr
 
 
+
+def test_pieces_are_laid_out_in_the_definitions_column_order(tmp_path):
+    """A late piece (table 4's autoencoder) collected with the committed rows of the others: the table's columns in
+    sweeps/table4.yaml's order, not the folder's column first."""
+    done, late = tmp_path / "done", tmp_path / "ae"
+    for folder, cols in ((done, ["ground_truth", "priors5_ref_button"]), (late, ["autoencoder"])):
+        folder.mkdir()
+        (folder / "sweep.json").write_text(json.dumps({
+            "name": "table4", "table": 4, "dataset": "colorful75", "profile": "pretrained",
+            "columns": [{"column": c, "paper": c} for c in cols], "seeds": [0],
+            "expected": [{"column": c, "seed": 0} for c in cols]}))
+        for c in cols:
+            _job(folder, f"0_{c}", c, 0, {"status": "ok", "val": {"knn_mse_ratio": 1.0}})
+    collect(done, out_dir=tmp_path / "committed", draw=False)
+    collect(late, out_dir=tmp_path / "all", draw=False, rows_files=[tmp_path / "committed" / "results.csv"])
+    header = _section((tmp_path / "all" / "results.md").read_text(), "val").splitlines()
+    header = next(x for x in header if x.startswith("| Criterion |"))
+    assert [x.strip().split(" ")[0] for x in header.split("|")[2:-1]] == [
+        "ground_truth", "autoencoder", "priors5_ref_button"]
+    collect([late, done], out_dir=tmp_path / "both", draw=False)  # two folders, the late one first: the same
+    assert next(x for x in _section((tmp_path / "both" / "results.md").read_text(), "val").splitlines()
+                if x.startswith("| Criterion |")) == header
+
+
 # ------------------------------------------------------------------------------------ resume, stop, status
 def _alive(pid: int) -> bool:
     try:
