@@ -122,17 +122,17 @@ def merge_manifests(manifests: list[dict]) -> dict:
     return merged
 
 
-# ------------------------------------------------------------------ job processes and states (files and /proc only)
 def definition_order(name: str | None) -> list[str]:
     """The columns of sweep definition ``sweeps/<name>.yaml`` in its order ([] when there is none): how the pieces of
     a table (folders, ``--rows`` files) are laid out, whichever piece came first."""
-    path = Path(__file__).resolve().parent / f"{name}.yaml"
-    if not name or not path.is_file():
+    path = Path(__file__).resolve().parent / f"{name}.yaml" if name else None
+    if path is None or not path.is_file():
         return []
     d = yaml.safe_load(path.read_text()) or {}
     return [c["column"] for c in d.get("columns") or [] if isinstance(c, dict) and "column" in c]
 
 
+# ------------------------------------------------------------------ job processes and states (files and /proc only)
 PID_FILE = "job.pid"  # written by a job when it starts (sweeps.job, sweeps.rl_run), removed when it ends
 LAST_CKPT = Path("checkpoints") / "last.ckpt"
 

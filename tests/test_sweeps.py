@@ -324,7 +324,6 @@ def test_collector_restores_a_piece_from_its_committed_csv(tmp_path):
         assert p.stderr.startswith(f"srl-collect: error: --rows {rows}") and expect in p.stderr, p.stderr
 
 
-
 def test_pieces_are_laid_out_in_the_definitions_column_order(tmp_path):
     """A late piece (table 4's autoencoder) collected with the committed rows of the others: the table's columns in
     sweeps/table4.yaml's order, not the folder's column first."""
