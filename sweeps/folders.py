@@ -9,6 +9,8 @@ from pathlib import Path
 
 import yaml
 
+from sweeps.common import SWEEPS
+
 
 def _overrides(job_dir: Path) -> list[str]:
     f = job_dir / ".hydra" / "overrides.yaml"
@@ -125,7 +127,7 @@ def merge_manifests(manifests: list[dict]) -> dict:
 def definition_order(name: str | None) -> list[str]:
     """The columns of sweep definition ``sweeps/<name>.yaml`` in its order ([] when there is none): how the pieces of
     a table (folders, ``--rows`` files) are laid out, whichever piece came first."""
-    path = Path(__file__).resolve().parent / f"{name}.yaml" if name else None
+    path = SWEEPS / f"{name}.yaml" if name else None
     if path is None or not path.is_file():
         return []
     d = yaml.safe_load(path.read_text()) or {}
