@@ -66,8 +66,8 @@ def split_episodes(episodes: np.ndarray, val_fraction: float) -> tuple[np.ndarra
 class TransitionBatches(Dataset):
     """``dataset[list_of_transition_indices]`` -> one batch dict (used with a batch sampler)."""
 
-    def __init__(self, frames, arrays: dict, starts: np.ndarray):
-        self.frames, self.a, self.starts = frames, arrays, starts
+    def __init__(self, frames, arrays: dict, starts: np.ndarray, with_frames: bool = True):
+        self.frames, self.a, self.starts, self.with_frames = frames, arrays, starts, with_frames
 
     def __len__(self):
         return len(self.starts)
@@ -79,7 +79,9 @@ class TransitionBatches(Dataset):
         b = len(t)
         a = self.a
         return {
-            "frames": torch.from_numpy(np.ascontiguousarray(self.frames[ids])),
+            # without frames (the encoder reads them from its frozen-prefix cache): an empty [K, 0] stand-in
+            "frames": torch.from_numpy(np.ascontiguousarray(self.frames[ids])) if self.with_frames
+            else torch.empty((len(ids), 0), dtype=torch.uint8),
             "frame_ids": torch.from_numpy(ids.astype(np.int64)),  # dataset indices of ``frames`` (feature cache)
             "frame_state": torch.from_numpy(a["state"][ids]),
             "idx_t": torch.from_numpy(inv[:b].astype(np.int64)),
@@ -151,6 +153,9 @@ class SRLDataModule(L.LightningDataModule):
         self.reference_name, self.reference_mode, self.reference_tolerance = reference, reference_mode, \
             reference_tolerance
         self.eval_batch_size, self.seed, self.num_workers = eval_batch_size, seed, num_workers
+        #: whether training batches of transitions carry their uint8 frames; the module sets it False when its
+        #: frozen-prefix cache replaces them (srl.methods.encoder), for the loader built after that
+        self.serve_frames = True
         self.data = None
 
     # ------------------------------------------------------------------ setup
@@ -209,7 +214,7 @@ class SRLDataModule(L.LightningDataModule):
         if self.mode == "frames":
             ds = FrameBatches(self.data.frames, self.arrays, self.train_frames)
         else:
-            ds = TransitionBatches(self.data.frames, self.arrays, self.train_starts)
+            ds = TransitionBatches(self.data.frames, self.arrays, self.train_starts, with_frames=self.serve_frames)
         return self._loader(ds, self.train_sampler())
 
     def frames_dataloader(self, which: str = "val"):

@@ -101,6 +101,34 @@ def test_cached_training_equals_uncached(synthetic_dir, channels_last, precision
     assert torch.equal(init["backbone.layer1.0.conv1.weight"], out["on"]["backbone.layer1.0.conv1.weight"])
 
 
+class _FrameShapes(L.Callback):
+    def __init__(self):
+        self.shapes = []
+
+    def on_train_batch_start(self, trainer, pl_module, batch, batch_idx):
+        self.shapes.append(tuple(batch["frames"].shape))
+
+
+@pytest.mark.parametrize(("weights", "mode", "fetched"), [
+    (WEIGHTS, "on", False),  # the cache replaces the frames: the loader does not fetch them
+    (WEIGHTS, "off", True),
+    ({**WEIGHTS, "reconstruction": 1.0}, "on", True),  # the reconstruction reads the pixels: fetched
+])
+def test_training_fetches_frames_only_when_something_reads_them(synthetic_dir, weights, mode, fetched):
+    m = PriorsModule(weights=weights, backbone="resnet18", freeze=7, state_dim=2, frozen_cache=mode, image_size=64)
+    seen = _FrameShapes()
+    dm = SRLDataModule(path=str(synthetic_dir), batch_size=16, groups_per_batch=2, seed=0)
+    trainer = L.Trainer(max_steps=2, limit_val_batches=0, logger=False, enable_checkpointing=False,
+                        enable_progress_bar=False, enable_model_summary=False, num_sanity_val_steps=0,
+                        callbacks=[seen])
+    trainer.fit(m, datamodule=dm)
+    assert len(seen.shapes) == 2
+    for shape in seen.shapes:  # [K distinct frames, H, W, 3] uint8, or the empty [K, 0] stand-in
+        assert (shape[1:] == (64, 64, 3)) if fetched else (shape[1:] == (0,) and shape[0] > 0)
+    assert dm.serve_frames  # reset after fit: a later loader serves frames again
+    assert next(iter(dm.train_dataloader()))["frames"].shape[1:] == (64, 64, 3)
+
+
 def test_cache_fallback_over_budget(synthetic_dir, capsys):
     m = PriorsModule(weights=WEIGHTS, backbone="resnet18", freeze=6, state_dim=2, frozen_cache="on",
                      frozen_cache_mb=0.5)

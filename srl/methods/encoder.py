@@ -66,7 +66,23 @@ class EncoderModule(L.LightningModule):
         return self.encoder(self.prepare(frames_uint8)).float()
 
     # ------------------------------------------------------------------ frozen-prefix cache
+    #: whether ``training_step`` reads the step's pixels itself (a reconstruction's targets, a noisy input); when
+    #: False and the cache serves every training encode, the datamodule is asked not to fetch the frames
+    reads_training_pixels = True
+
     def on_fit_start(self):
+        self._build_cache()
+        self._tell_datamodule(serve_frames=self.feature_cache is None or self.reads_training_pixels)
+
+    def _tell_datamodule(self, serve_frames: bool):
+        """Ask the datamodule to fetch the training steps' uint8 frames or not (``serve_frames``): not, when the
+        frozen-prefix cache replaces them. The batch then carries an empty ``frames`` stand-in (0 bytes a frame),
+        which :meth:`encode` recognises as the stashed batch; anything that read its pixels would fail loudly."""
+        dm = getattr(self.trainer, "datamodule", None)
+        if dm is not None and hasattr(dm, "serve_frames"):
+            dm.serve_frames = bool(serve_frames)
+
+    def _build_cache(self):
         self.feature_cache = None
         dm = getattr(self.trainer, "datamodule", None)
         data = getattr(dm, "data", None)
@@ -110,6 +126,7 @@ class EncoderModule(L.LightningModule):
 
     def on_fit_end(self):
         self._batch_frames, self._batch_ids = None, None
+        self._tell_datamodule(serve_frames=True)
 
     def _stash(self, batch):
         ids = batch.get("frame_ids", batch.get("index")) if isinstance(batch, dict) else None

@@ -53,6 +53,7 @@ class PriorsModule(EncoderModule):
         self.enabled = [name for name, w in self.weights.items() if w > 0]
         self.needed_pairs = {p for name in self.enabled for p in PRIORS[name].pairs}
         self.needs_frames = any("frames" in PRIORS[name].needs for name in self.enabled)
+        self.reads_training_pixels = self.needs_frames  # else the cache, where there is one, replaces the frames
         check_reconstruction_frames(reconstruction_frames)
         # the learnt parts of the enabled priors (the episode prior's discriminator, the model losses' heads), each
         # sized to the state it reads, optimised with the encoder (configure_optimizers takes every parameter)
