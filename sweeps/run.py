@@ -375,6 +375,11 @@ def sweep(argv: list[str] | None = None) -> int:
     jobs = max(1, min(jobs, len(columns) * len(seeds)))
     if launcher == "local":  # submitit's local executor starts every job at once
         jobs = len(columns) * len(seeds)
+    # threads=N on the command line (a job option, not the sweep's) wins over cores // jobs
+    asked = [a.partition("=")[2] for a in extra if a.partition("=")[0] == "threads"]
+    extra = [a for a in extra if a.partition("=")[0] != "threads"]
+    if asked and not (asked[-1].isdigit() and int(asked[-1]) >= 1):
+        raise SweepError(f"threads={asked[-1]}: must be an integer >= 1 (torch threads per job)")
     data_root = opts.get("data_root")
     sweep_name = f"{d['name']}-{profile}"
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
@@ -387,7 +392,7 @@ def sweep(argv: list[str] | None = None) -> int:
     job_overrides = [o for o in common if not o.lstrip("+~").startswith("hydra")]
     cfg = compose_job_config([*job_overrides, f"experiment=cols/{columns[0]['column']}", f"seed={seeds[0]}"])
 
-    threads = max(1, cores // jobs) if launcher != "slurm" else None
+    threads = int(asked[-1]) if asked else max(1, cores // jobs) if launcher != "slurm" else None
     cmd = [sys.executable, "-m", "sweeps.job" if runner == "job" else "srl.train", "-m",
            "experiment=" + ",".join(f"cols/{c['column']}" for c in columns),
            "seed=" + ",".join(map(str, seeds)), *common, f"sweep_name={sweep_name}",

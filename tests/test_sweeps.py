@@ -115,6 +115,19 @@ def test_dry_run_writes_the_manifest(tmp_path):
         assert part in m["command"], part
 
 
+def test_threads_on_the_command_line_win_over_cores_per_job(tmp_path, capsys):
+    from sweeps.run import main
+
+    assert main(["table3", "seeds=4", "columns=ground_truth", "jobs=1", "threads=3",
+                 f"sweep_dir={tmp_path}", "dry_run=true"]) == 0
+    m = json.loads((tmp_path / "sweep.json").read_text())
+    assert m["threads"] == 3
+    assert [a for a in m["argv"] if a.startswith("threads=")] == ["threads=3"]
+    assert main(["table3", "seeds=4", "columns=ground_truth", "threads=0",
+                 f"sweep_dir={tmp_path / 'bad'}", "dry_run=true"]) == 2
+    assert "threads=0: must be an integer >= 1" in capsys.readouterr().err
+
+
 def test_smoke_sweep_is_a_real_multirun(smoke_sweep):
     sweep, p = smoke_sweep
     assert p.returncode == 0, p.stdout[-4000:] + p.stderr[-4000:]
