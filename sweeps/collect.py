@@ -165,7 +165,7 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
     for k in found:
         if k not in expected:
             expected.append(k)
-    if restored:  # the restored pieces' jobs in the table's order, not after the folders' ones
+    if restored or len(sweep_dirs) > 1:  # the pieces' jobs in the table's column order, not piece after piece
         order = [c["column"] for c in columns]
         expected.sort(key=lambda k: (order.index(k[0]), k[1]))
 

@@ -358,6 +358,10 @@ def test_pieces_are_laid_out_in_the_definitions_column_order(tmp_path):
     collect([late, done], out_dir=tmp_path / "both", draw=False)  # two folders, the late one first: the same
     assert next(x for x in _section((tmp_path / "both" / "results.md").read_text(), "val").splitlines()
                 if x.startswith("| Criterion |")) == header
+    order = ["ground_truth", "autoencoder", "priors5_ref_button"]  # results.csv's rows too, both ways of merging
+    for out in ("all", "both"):
+        with open(tmp_path / out / "results.csv") as f:
+            assert list(dict.fromkeys(r["column"] for r in csv.DictReader(f))) == order, out
 
 
 # ------------------------------------------------------------------------------------ resume, stop, status
