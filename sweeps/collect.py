@@ -156,7 +156,7 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
             columns.append({"column": j["column"], "paper": None})
             known.add(j["column"])
     if restored or len(sweep_dirs) > 1:  # pieces of one table: its definition's column order, unknown ones after
-        order = definition_order(manifest.get("name"))
+        order = definition_order(manifest.get("name"), manifest.get("definition"))
         columns.sort(key=lambda c: order.index(c["column"]) if c["column"] in order else len(order))
     seeds = list(manifest.get("seeds") or sorted({j["seed"] for j in jobs if j["seed"] is not None}))
     if restored:

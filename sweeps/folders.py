@@ -109,6 +109,7 @@ def merge_manifests(manifests: list[dict]) -> dict:
                                "only the pieces of one table")
     merged = {k: present[0].get(k) for k in MANIFEST_KEYS}
     merged["started"] = ", ".join(str(m.get("started", "?")) for m in present)
+    merged["definition"] = next((m["definition"] for m in present if m.get("definition")), None)
     columns, seeds, expected = [], [], []
     for m in present:
         for c in m.get("columns", []):
@@ -124,10 +125,12 @@ def merge_manifests(manifests: list[dict]) -> dict:
     return merged
 
 
-def definition_order(name: str | None) -> list[str]:
-    """The columns of sweep definition ``sweeps/<name>.yaml`` in its order ([] when there is none): how the pieces of
-    a table (folders, ``--rows`` files) are laid out, whichever piece came first."""
-    path = SWEEPS / f"{name}.yaml" if name else None
+def definition_order(name: str | None, definition: str | None = None) -> list[str]:
+    """The columns of the sweep definition in its order ([] when there is none): how the pieces of a table (folders,
+    ``--rows`` files) are laid out, whichever piece came first. ``definition`` is the manifest's path to the yaml
+    (a definition passed by path: ``python -m sweeps.run path/to/mine.yaml``); where that file is gone (another
+    machine), ``sweeps/<name>.yaml``."""
+    path = Path(definition) if definition and Path(definition).is_file() else SWEEPS / f"{name}.yaml" if name else None
     if path is None or not path.is_file():
         return []
     d = yaml.safe_load(path.read_text()) or {}

@@ -364,6 +364,29 @@ def test_pieces_are_laid_out_in_the_definitions_column_order(tmp_path):
             assert list(dict.fromkeys(r["column"] for r in csv.DictReader(f))) == order, out
 
 
+def test_pieces_of_a_definition_passed_by_path_follow_its_order(tmp_path):
+    """``python -m sweeps.run path/to/mine.yaml``: its pieces are laid out in that file's order, which
+    sweeps/<name>.yaml (absent here) cannot give."""
+    mine = tmp_path / "mine.yaml"
+    mine.write_text("name: mine\ntable: 9\ndataset: small_button\ncolumns:\n  - {column: supervised}\n"
+                    "  - {column: ground_truth}\n  - {column: autoencoder}\nseeds: [0]\n")
+    pieces = []
+    for cols in (["autoencoder"], ["ground_truth", "supervised"]):
+        folder = tmp_path / cols[0]
+        folder.mkdir()
+        (folder / "sweep.json").write_text(json.dumps({
+            "name": "mine", "table": 9, "dataset": "small_button", "profile": "cpu", "definition": str(mine),
+            "columns": [{"column": c, "paper": None} for c in cols], "seeds": [0],
+            "expected": [{"column": c, "seed": 0} for c in cols]}))
+        for c in cols:
+            _job(folder, f"0_{c}", c, 0, {"status": "ok", "val": {"knn_mse_ratio": 1.0}})
+        pieces.append(folder)
+    collect(pieces, out_dir=tmp_path / "all", draw=False)
+    with open(tmp_path / "all" / "results.csv") as f:
+        assert list(dict.fromkeys(r["column"] for r in csv.DictReader(f))) == ["supervised", "ground_truth",
+                                                                                "autoencoder"]
+
+
 # ------------------------------------------------------------------------------------ resume, stop, status
 def _alive(pid: int) -> bool:
     try:
