@@ -130,8 +130,9 @@ def definition_order(name: str | None, definition: str | None = None) -> list[st
     ``--rows`` files) are laid out, whichever piece came first. ``definition`` is the manifest's path to the yaml
     (a definition passed by path: ``python -m sweeps.run path/to/mine.yaml``); where that file is gone (another
     machine), ``sweeps/<name>.yaml``."""
-    path = Path(definition) if definition and Path(definition).is_file() else SWEEPS / f"{name}.yaml" if name else None
-    if path is None or not path.is_file():
+    paths = [Path(p) for p in (definition, name and SWEEPS / f"{name}.yaml") if p]
+    path = next((p for p in paths if p.is_file()), None)
+    if path is None:
         return []
     d = yaml.safe_load(path.read_text()) or {}
     return [c["column"] for c in d.get("columns") or [] if isinstance(c, dict) and "column" in c]

@@ -12,6 +12,7 @@ as a Hydra override):
   seeds=0,1,2           default: the definition's seeds
   columns=a,b           a subset of the definition's columns (its order is kept)
   jobs=N                parallel jobs of the local joblib launcher (default: 2 with profile=cpu or pretrained, else 1)
+  threads=N             torch threads per job (default: cores // jobs)
   gpus=N                local GPUs: jobs=N by default, each running job holds one GPU (trainer.devices=[i])
   launcher=joblib|slurm|local|basic   joblib (local processes, torch threads capped at cores // jobs), slurm
                         (conf/hydra/launcher/slurm.yaml through submitit), local (submitit's local executor,
@@ -59,8 +60,8 @@ from sweeps.common import CONF, ROOT, SWEEPS, Stopped, SweepError, int_option, r
 from sweeps.folders import PID_FILE, job_key, job_state, pid_alive, read_pid_file
 from sweeps.status import eta_line, status_lines
 
-OPTIONS = ("profile", "seeds", "columns", "jobs", "gpus", "launcher", "runner", "data_root", "sweep_dir", "rerun",
-           "dry_run")
+OPTIONS = ("profile", "seeds", "columns", "jobs", "threads", "gpus", "launcher", "runner", "data_root", "sweep_dir",
+           "rerun", "dry_run")
 SUBDIR = "${hydra.job.num}_${column}_s${seed}"
 PLAN = ".plan.json"  # what each job of a rerun does (skip, resume, fresh), read by sweeps.job
 # not part of a job's config when a rerun compares it: parallelism and memory budgets, which change no computed value
@@ -375,11 +376,9 @@ def sweep(argv: list[str] | None = None) -> int:
     jobs = max(1, min(jobs, len(columns) * len(seeds)))
     if launcher == "local":  # submitit's local executor starts every job at once
         jobs = len(columns) * len(seeds)
-    # threads=N on the command line (a job option, not the sweep's) wins over cores // jobs
-    asked = [a.partition("=")[2] for a in extra if a.partition("=")[0] == "threads"]
-    extra = [a for a in extra if a.partition("=")[0] != "threads"]
-    if asked and not (asked[-1].isdigit() and int(asked[-1]) >= 1):
-        raise SweepError(f"threads={asked[-1]}: must be an integer >= 1 (torch threads per job)")
+    asked_threads = int_option(opts, "threads")  # threads=N on the command line wins over cores // jobs
+    if asked_threads is not None and asked_threads < 1:
+        raise SweepError(f"threads={asked_threads}: must be an integer >= 1 (torch threads per job)")
     data_root = opts.get("data_root")
     sweep_name = f"{d['name']}-{profile}"
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
@@ -392,7 +391,7 @@ def sweep(argv: list[str] | None = None) -> int:
     job_overrides = [o for o in common if not o.lstrip("+~").startswith("hydra")]
     cfg = compose_job_config([*job_overrides, f"experiment=cols/{columns[0]['column']}", f"seed={seeds[0]}"])
 
-    threads = int(asked[-1]) if asked else max(1, cores // jobs) if launcher != "slurm" else None
+    threads = asked_threads or (max(1, cores // jobs) if launcher != "slurm" else None)
     cmd = [sys.executable, "-m", "sweeps.job" if runner == "job" else "srl.train", "-m",
            "experiment=" + ",".join(f"cols/{c['column']}" for c in columns),
            "seed=" + ",".join(map(str, seeds)), *common, f"sweep_name={sweep_name}",
