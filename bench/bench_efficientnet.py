@@ -7,7 +7,8 @@ the head conv frozen; 18 = only the MLP head trains), images/s of
 * ``fwd+bwd`` - forward, one scalar loss, backward, as a training step.
 
 With ``freeze > 0`` only the trainable part is timed, ``trainable_rest`` on the frozen prefix's outputs computed
-once beforehand - what training costs per step with the frozen-prefix cache (srl/feature_cache.py); ``uncached``
+once beforehand - what training costs per step with the frozen-prefix cache (srl/backbones/feature_cache.py);
+``uncached``
 is the training step without the cache (the frozen prefix under ``no_grad``, then the rest's fwd+bwd), so
 ``fwd+bwd / uncached`` is the cache's speed-up at that depth. The small
 CNN (srl.backbones.CNNEncoder, freeze 0) at 64 px is measured in the same run; "x cnn" is the cell's img/s over the

@@ -26,7 +26,7 @@ import torch
 from bench.bench_loop import parse as parse_loop
 from bench.bench_loop import report, run_backbone
 from bench.loop_common import build, time_loop
-from srl.build import resolve_precision
+from srl.run.build import resolve_precision
 
 PAPER_DATA = "data/static_button_distractors-224px"
 

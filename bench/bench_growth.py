@@ -11,7 +11,7 @@
   steps per epoch × (model part of a step). Linear means the last columns per frame stay flat.
 - *image size*: bare fwd + bwd + Adam of the CNN and ResNet18 (freeze 3) at batch 64, in the default mode of
   each encoder (fp32 channels_last); cost per image ∝ pixels is linear.
-- *KNN-MSE*: ``srl.metrics.knn_mse`` on random 3-d states, k = 5 (cKDTree): n log n is expected.
+- *KNN-MSE*: ``srl.metrics.scores.knn_mse`` on random 3-d states, k = 5 (cKDTree): n log n is expected.
 Generation at 1 and 2 workers is bench/bench_sim.py (``make bench-sim``).
 """
 
@@ -30,7 +30,7 @@ from bench.loop_common import DEFAULT_DATA, build, load_avg, time_loop
 from sim.dataset_reader import load_dataset
 from sim.dataset_writer import write_dataset
 from srl.backbones import CNNEncoder, ResNetEncoder, preprocess
-from srl.metrics import knn_mse
+from srl.metrics.scores import knn_mse
 
 
 def tile_dataset(src: str, factor: int, out: Path) -> Path:
@@ -106,7 +106,7 @@ def size_table(args) -> list[str]:
 
 
 def _unsorted_queries(s: np.ndarray) -> None:
-    """The neighbour search as srl.metrics did it before (queries in input order): the comparison column."""
+    """The neighbour search as srl.metrics.scores did it before (queries in input order): the comparison column."""
     from scipy.spatial import cKDTree
 
     cKDTree(s).query(s, k=6)

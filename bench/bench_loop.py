@@ -36,7 +36,7 @@ from bench.loop_common import (
     time_loop,
     use_cpu_clock,
 )
-from srl.build import resolve_precision
+from srl.run.build import resolve_precision
 
 BACKBONES = {"cnn": ["backbone=cnn"], "resnet18": ["backbone=resnet18"],
              # profile=pretrained's "3f" columns: the whole trunk frozen and cached, the FC head trains (128 px)

@@ -34,7 +34,7 @@ if str(ROOT) not in sys.path:  # `python bench/bench_losses.py` from the project
     sys.path.insert(0, str(ROOT))
 
 from bench.loop_common import build, load_avg  # noqa: E402
-from srl.build import resolve_precision  # noqa: E402
+from srl.run.build import resolve_precision  # noqa: E402
 
 #: row label -> the overrides added to the five priors
 ADDED = {"five priors": [], "+ inverse": ["priors.weights.inverse=1"], "+ forward": ["priors.weights.forward=1"],
@@ -110,7 +110,7 @@ def measure(data: Path, rounds: int, steps: int, warmup: int, rows: dict[str, li
             train_step(module, opt, batches[i % len(batches)], autocast)
     times = {label: [] for label in systems}
     if decoder:
-        from srl.autoencoder import ConvDecoder
+        from srl.priors.decoder import ConvDecoder
 
         module = next(iter(systems.values()))[0]
         dec = ConvDecoder(int(module.hparams.state_dim), int(module.hparams.image_size)).train()

@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from srl.metrics import knn_indices, knn_mse
-from srl.nieqa import nieqa_global, nieqa_local
+from srl.metrics.nieqa import nieqa_global, nieqa_local
+from srl.metrics.scores import knn_indices, knn_mse
 
 
 def _timed(fn, repeat: int = 1):

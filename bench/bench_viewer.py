@@ -1,4 +1,4 @@
-"""viewer.html (srl/viewer.py): file size and load time in headless Chromium at the datasets' sizes.
+"""viewer.html (srl/report/viewer.py): file size and load time in headless Chromium at the datasets' sizes.
 
     PYTHONPATH=. python bench/bench_viewer.py [--data <dataset folder>] [--sizes 60,5200,18750]
 
@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from bench.browser import Chromium, open_viewer
-from srl.viewer import write_viewer
+from srl.report.viewer import write_viewer
 
 SEQUENCES = {60: (4, 15), 1200: (20, 60), 5200: (26, 200), 18750: (75, 250)}
 

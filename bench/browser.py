@@ -214,7 +214,7 @@ VIEWER_READY = ("(function(){var s=document.getElementById('viewer-status');"
 
 def open_viewer(path: str | Path, screenshot: str | Path | None = None, selftest: bool = True, point: int = 0,
                 timeout: float = 60.0, **kw) -> dict:
-    """Open ``viewer.html`` (:mod:`srl.viewer`) in a fresh headless Chromium; with ``selftest`` the page hovers
+    """Open ``viewer.html`` (:mod:`srl.report.viewer`) in a fresh headless Chromium; with ``selftest`` the page hovers
     and selects its point number ``point`` itself (``#selftest&point=i``). Returns the page's status ({state, text,
     load_ms (performance.now() at ready: from navigation, real time), selftest_ms, marks, frame_pixel}), the
     errors, the remote requests, the wall and CPU seconds; ``screenshot``: a PNG of the page once ready."""

@@ -21,8 +21,8 @@ from hydra.core.global_hydra import GlobalHydra
 from lightning.pytorch.callbacks import Callback
 
 from srl.backbones import preprocess
-from srl.build import build_datamodule, build_module, resolve_precision
 from srl.methods.encoder import adam_kernel
+from srl.run.build import build_datamodule, build_module, resolve_precision
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_DATA = "data/static_button_distractors-64px"  # the default data_root of srl-train

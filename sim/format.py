@@ -45,7 +45,7 @@ WRITER_META_KEYS = (
 #: with ``verify_checksums=None`` frames.npy is hashed only when it is at most this big
 AUTO_VERIFY_MAX_BYTES = 256 * 2**20
 # Images that srl-train can learn from: its encoders and decoder halve the image five times. srl-generate
-# refuses other sizes (sim.record.generate_from_config) and srl.config.check_config applies the same rule.
+# refuses other sizes (sim.record.generate_from_config) and srl.run.config.check_config applies the same rule.
 IMAGE_SIZE_MULTIPLE = 32
 
 

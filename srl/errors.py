@@ -3,7 +3,7 @@
 Every command-line tool reports them as one line, ``<prog>: error: <message>`` on stderr, exit status 2, and
 keeps the traceback for everything else (our bugs). The kinds:
 
-- :class:`srl.config.ConfigError`: a bad value in the training config (the message starts with the key);
+- :class:`srl.run.config.ConfigError`: a bad value in the training config (the message starts with the key);
 - :class:`sim.format.DatasetError`: a dataset folder or file that is missing, stale or corrupt (names the file);
 - :class:`CheckpointError`: a run folder or checkpoint that is missing or cannot be read (names the file);
 - pretrained-weight errors of :mod:`srl.backbones` (a weights file that is missing or unreadable, or the ImageNet
@@ -16,6 +16,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 from typing import NoReturn
+
+import torch
 
 from sim.format import DatasetError
 
@@ -46,7 +48,6 @@ def exit_user_error(prog: str, message: str) -> NoReturn:
 
 def check_checkpoint(path: str | Path) -> None:
     """Raise :class:`CheckpointError` naming ``path`` when it is missing or not a readable Lightning checkpoint."""
-    import torch
 
     path = Path(path)
     if not path.is_file():

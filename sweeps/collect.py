@@ -32,8 +32,17 @@ from datetime import datetime
 from pathlib import Path
 
 from sweeps import figures
-from sweeps.folders import CollectError, definition_order, expected_jobs, find_jobs, merge_manifests, shown_path
-from sweeps.paper import PAPER_CSV, load_paper
+from sweeps.common import floor_column
+from sweeps.folders import (
+    CollectError,
+    definition_columns,
+    definition_order,
+    expected_jobs,
+    find_jobs,
+    merge_manifests,
+    shown_path,
+)
+from sweeps.paper import PAPER_CSV, load_paper, paper_floor
 from sweeps.rows import read_rows
 
 # (row label, metrics.json key, paper_tables.csv column or "ratio" for paper knn_mse / paper GT knn_mse)
@@ -150,6 +159,11 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
         found[k] = j
 
     columns = [dict(c) for c in manifest.get("columns", [])]
+    if not any(c.get("floor") for c in columns):  # a manifest written before the definitions marked their floor
+        floors = {c["column"] for c in definition_columns(manifest.get("name"), manifest.get("definition"))
+                  if c.get("floor")}
+        for c in columns:
+            c["floor"] = c["column"] in floors
     known = {c["column"] for c in columns}
     for j in jobs + restored:  # jobs the manifest did not expect still show up, after the expected columns
         if j["column"] not in known:
@@ -187,7 +201,7 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
     # results.md: one table per split; the paper's values sit beside the ``paper_split`` table only
     table = manifest.get("table")
     paper = load_paper(paper_csv) if table is not None else {}
-    paper_gt = paper.get((int(table), "ground_truth")) if table is not None else None
+    paper_gt = paper.get((int(table), paper_floor(columns))) if table is not None else None
     header = ["Criterion"]
     for c in columns:
         name, pname = c["column"], c.get("paper")
@@ -254,7 +268,8 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
     (sweep_dir / "results.md").write_text("\n".join(md) + "\n")
     figs = figures.sweep_figures(
         sweep_dir, rows, jobs, [c["column"] for c in columns], figures.paper_ratios(paper, table, columns),
-        title=f"{title}: {manifest.get('dataset', '?')} (profile {manifest.get('profile', '?')})") if draw else []
+        title=f"{title}: {manifest.get('dataset', '?')} (profile {manifest.get('profile', '?')})",
+        floor=floor_column(columns)) if draw else []
     return {"figures": figs, "sweep_dir": str(sweep_dir), "sweep_dirs": [str(d) for d in sweep_dirs],
             "expected": len(expected), "ok": n_ok,
             "failed": [{"column": c, "seed": s, "status": j["status"] if j else "missing",

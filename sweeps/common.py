@@ -12,6 +12,25 @@ ROOT = SWEEPS.parent
 CONF = ROOT / "conf"
 
 
+def column_method(column: str) -> str | None:
+    """The ``method.name`` a table column runs (``conf/experiment/cols/<column>.yaml``'s ``override /method``, or
+    ``method.name``), None for a column with no file (text only: nothing is composed)."""
+    path = CONF / "experiment" / "cols" / f"{column}.yaml"
+    if not path.exists():
+        return None
+    for line in path.read_text().splitlines():
+        text = line.split("#", 1)[0].strip()
+        if text.startswith("- override /method:"):
+            return text.split(":", 1)[1].strip()
+    return None
+
+
+def floor_column(columns: list[dict]) -> str | None:
+    """The definition's floor column (``floor: true``: the ground truth itself, every KNN-MSE ratio's denominator),
+    None when it has none."""
+    return next((c["column"] for c in columns if c.get("floor")), None)
+
+
 class SweepError(Exception):
     """The user's mistake (an unknown definition, column or option, a config that does not compose, a rerun whose
     config changed): ``sweeps.run`` prints one line ``sweeps.run: error: ...`` and exits 2."""

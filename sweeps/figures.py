@@ -36,10 +36,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
-from sweeps.paper import load_paper  # noqa: E402
+from sweeps.common import floor_column  # noqa: E402
+from sweeps.paper import load_paper, paper_floor  # noqa: E402
 
 SWEEPS = Path(__file__).resolve().parent
-NO_CURVE = {"ground_truth", "untrained"}  # columns without training (and the floor itself)
 SPLITS = (("val", "ours, validation"), ("train", "ours, training"))
 
 
@@ -75,7 +75,7 @@ def learning_curves(jobs: list[dict]) -> dict[str, dict[int, dict[int, float]]]:
     """{column: {seed: {epoch: ratio}}} of the ok jobs (dicts with column, seed, dir, status) that have one."""
     out: dict = {}
     for j in jobs:
-        if j.get("status", "ok") != "ok" or j["column"] in NO_CURVE:
+        if j.get("status", "ok") != "ok":  # (a column with no training has no per-epoch rows: no curve)
             continue
         curve = read_curve(j["dir"])
         if curve:
@@ -101,9 +101,10 @@ def ratios(rows: list[dict]) -> dict[tuple[str, str], list[float]]:
 
 def paper_ratios(paper: dict, table, columns: list[dict]) -> dict[str, float]:
     """{column: paper knn_mse / paper ground-truth knn_mse} (``paper`` as from ``sweeps.paper.load_paper``)."""
-    if table is None or (int(table), "ground_truth") not in paper:
+    floor = paper_floor(columns)
+    if table is None or (int(table), floor) not in paper:
         return {}
-    gt = paper[(int(table), "ground_truth")]["knn_mse"]
+    gt = paper[(int(table), floor)]["knn_mse"]
     return {c["column"]: paper[(int(table), c["paper"])]["knn_mse"] / gt for c in columns
             if c.get("paper") and (int(table), c["paper"]) in paper}
 
@@ -171,13 +172,14 @@ def learning_curves_figure(curves: dict, out: str | Path, order: list[str] | Non
 
 
 def results_figure(rows: list[dict], out: str | Path, order: list[str] | None = None,
-                   paper: dict[str, float] | None = None, title: str = "") -> Path:
-    """Per column (ground truth left out: it is the floor, 1), grouped bars of KNN-MSE ÷ floor: ours on the
-    validation split (and the training split when present), mean ± std with each seed a dot, and the paper's."""
+                   paper: dict[str, float] | None = None, title: str = "", floor: str | None = None) -> Path:
+    """Per column (the ``floor`` column left out: the ground truth, 1 by definition), grouped bars of KNN-MSE ÷
+    floor: ours on the validation split (and the training split when present), mean ± std with each seed a dot, and
+    the paper's."""
     r, paper = ratios(rows), paper or {}
     present = list(dict.fromkeys(row["column"] for row in rows))
     columns = [c for c in (order or []) if c in present] + [c for c in present if c not in (order or [])]
-    columns = [c for c in columns if c != "ground_truth" and ((c, "val") in r or c in paper)]
+    columns = [c for c in columns if c != floor and ((c, "val") in r or c in paper)]
     splits = [(s, name) for s, name in SPLITS if any((c, s) in r for c in columns)]
     bars = [*splits, *([("paper", "paper")] if paper else [])]
     width = 0.8 / len(bars)
@@ -225,7 +227,7 @@ def results_figure(rows: list[dict], out: str | Path, order: list[str] | None = 
 
 
 def compare_figure(tables: list[tuple[str, list[dict]]], out: str | Path, order: list[str] | None = None,
-                   paper: dict[str, float] | None = None, title: str = "") -> Path:
+                   paper: dict[str, float] | None = None, title: str = "", floor: str | None = None) -> Path:
     """One group of bars per column: the validation KNN-MSE ÷ floor (mean ± std, each seed a dot) of every
     ``(name, results.csv rows)`` in ``tables`` (e.g. the CPU and the pretrained profile), then the paper's ratio.
     A column missing from a table has no bar there."""
@@ -233,7 +235,7 @@ def compare_figure(tables: list[tuple[str, list[dict]]], out: str | Path, order:
     per = [(name, ratios(rows)) for name, rows in tables]
     present = list(dict.fromkeys(c for _, r in per for (c, split) in r if split == "val"))
     columns = [c for c in (order or []) if c in present] + [c for c in present if c not in (order or [])]
-    columns = [c for c in columns if c != "ground_truth"]
+    columns = [c for c in columns if c != floor]
     bars = [*(name for name, _ in per), *(["paper"] if any(c in paper for c in columns) else [])]
     width = 0.8 / max(1, len(bars))
     fig, ax = plt.subplots(figsize=(max(7.0, 1.2 * len(columns) + 2), 4.8))
@@ -271,14 +273,14 @@ def compare_figure(tables: list[tuple[str, list[dict]]], out: str | Path, order:
 
 
 def sweep_figures(sweep_dir: str | Path, rows: list[dict], jobs: list[dict], order: list[str],
-                  paper: dict[str, float], title: str = "") -> list[str]:
+                  paper: dict[str, float], title: str = "", floor: str | None = None) -> list[str]:
     """Both figures of a collected sweep; returns the paths written (no learning curve without any CSV)."""
     sweep_dir, written = Path(sweep_dir), []
     curves = learning_curves(jobs)
     if curves:
         written.append(str(learning_curves_figure(curves, sweep_dir / "learning_curves.png", order, title, paper)))
     if rows:
-        written.append(str(results_figure(rows, sweep_dir / "results.png", order, paper, title)))
+        written.append(str(results_figure(rows, sweep_dir / "results.png", order, paper, title, floor)))
     return written
 
 
@@ -323,7 +325,7 @@ def main(argv=None) -> int:
         tables = [(re.sub(r"^table\d+-", "", Path(n).stem), _read_rows(Path(n))) for n in args.results_csv]
         title = f"paper table {d['table']}, {d.get('dataset', '')}" if d.get("table") else ""
         out = compare_figure(tables, args.out, [c["column"] for c in columns],
-                             paper_ratios(load_paper(), d.get("table"), columns), title)
+                             paper_ratios(load_paper(), d.get("table"), columns), title, floor_column(columns))
         print(f"[sweeps.figures] wrote {out}", file=sys.stderr)
         return 0
 
@@ -336,7 +338,8 @@ def main(argv=None) -> int:
         stem = path.stem if len(group) == 1 else Path(args.out).stem
         title = f"{stem}: paper table {d['table']}, {d.get('dataset', '')}" if d.get("table") else stem
         rows = [row for n in group for row in _read_rows(Path(n))]
-        out = results_figure(rows, args.out or path.with_suffix(".png"), [c["column"] for c in columns], paper, title)
+        out = results_figure(rows, args.out or path.with_suffix(".png"), [c["column"] for c in columns], paper, title,
+                             floor_column(columns))
         print(f"[sweeps.figures] wrote {out}", file=sys.stderr)
     return 0
 

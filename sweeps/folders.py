@@ -5,6 +5,9 @@ build on it."""
 from __future__ import annotations
 
 import json
+import os
+import socket
+import time
 from pathlib import Path
 
 import yaml
@@ -125,17 +128,22 @@ def merge_manifests(manifests: list[dict]) -> dict:
     return merged
 
 
-def definition_order(name: str | None, definition: str | None = None) -> list[str]:
-    """The columns of the sweep definition in its order ([] when there is none): how the pieces of a table (folders,
-    ``--rows`` files) are laid out, whichever piece came first. ``definition`` is the manifest's path to the yaml
-    (a definition passed by path: ``python -m sweeps.run path/to/mine.yaml``); where that file is gone (another
-    machine), ``sweeps/<name>.yaml``."""
+def definition_columns(name: str | None, definition: str | None = None) -> list[dict]:
+    """The column entries of the sweep definition in its order ([] when there is none). ``definition`` is the
+    manifest's path to the yaml (a definition passed by path: ``python -m sweeps.run path/to/mine.yaml``); where that
+    file is gone (another machine), ``sweeps/<name>.yaml``."""
     paths = [Path(p) for p in (definition, name and SWEEPS / f"{name}.yaml") if p]
     path = next((p for p in paths if p.is_file()), None)
     if path is None:
         return []
     d = yaml.safe_load(path.read_text()) or {}
-    return [c["column"] for c in d.get("columns") or [] if isinstance(c, dict) and "column" in c]
+    return [c for c in d.get("columns") or [] if isinstance(c, dict) and "column" in c]
+
+
+def definition_order(name: str | None, definition: str | None = None) -> list[str]:
+    """The columns of the sweep definition in its order ([] when there is none): how the pieces of a table (folders,
+    ``--rows`` files) are laid out, whichever piece came first."""
+    return [c["column"] for c in definition_columns(name, definition)]
 
 
 # ------------------------------------------------------------------ job processes and states (files and /proc only)
@@ -158,9 +166,6 @@ def _start_ticks(pid: int) -> int | None:
 
 def write_pid_file(job_dir: Path, pid: int | None = None) -> Path:
     """``<job dir>/job.pid``: {"pid", "start_ticks", "host", "started" (epoch seconds)} of the job's process."""
-    import os
-    import socket
-    import time
 
     pid = os.getpid() if pid is None else pid
     path = Path(job_dir) / PID_FILE
@@ -178,7 +183,6 @@ def read_pid_file(job_dir: Path) -> dict | None:
 
 def pid_alive(info: dict | None) -> bool:
     """Whether the process of a pid file still runs (on this host; a job on another host counts as running)."""
-    import socket
 
     if not info or not isinstance(info.get("pid"), int):
         return False
@@ -196,7 +200,6 @@ def job_state(job_dir: Path, result: str = "metrics.json") -> dict:
     running: its pid file names a live process. done / failed / interrupted: its record says ok / failed /
     interrupted (a job stopped by SIGTERM or SIGINT records that). A folder with neither a live process nor a
     record was killed without a chance to write one (kill -9, a crash): interrupted too."""
-    import time
 
     job_dir = Path(job_dir)
     out = {"state": None, "reason": None, "wall_time_s": None, "elapsed_s": None,

@@ -1,4 +1,4 @@
-"""One sweep job: srl-train's own config (``conf/train.yaml``) and ``srl.training.run``, with two additions.
+"""One sweep job: srl-train's own config (``conf/train.yaml``) and ``srl.run.training.run``, with two additions.
 
 1. A failure is *recorded*, not raised. Hydra 1.3's sweeper runs every job of a batch, then re-raises the
    first failed job's exception: the multirun exits 1, only that first error is printed, and a job that failed
@@ -36,9 +36,9 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, open_dict
 
-from srl.build import CONF_DIR
 from srl.errors import CheckpointError, check_checkpoint
-from srl.training import run
+from srl.run.build import CONF_DIR
+from srl.run.training import run
 from sweeps.folders import LAST_CKPT, write_pid_file
 
 

@@ -363,7 +363,7 @@ def _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage
                     wall_time_s=round(time.time() - t0, 1))
     write()
 
-    from sweeps.collect_rl import write_results
+    from sweeps.collect_rl import write_results  # lazy: matplotlib, only when the sweep collects its results
     from sweeps.rl_figures import sweep_figure
 
     rows, problems, md = write_results(sweep_dir)

@@ -113,7 +113,10 @@ def parse_argv(argv: list[str]) -> tuple[str, dict, list[str]]:
 
 def compose_job_config(overrides: list[str]):
     """srl-train's config for these overrides (Hydra's compose API: no torch), to find the dataset folder."""
-    from hydra import compose, initialize_config_dir
+    from hydra import (  # lazy: Hydra and OmegaConf stay out of `status` (fast)
+        compose,
+        initialize_config_dir,
+    )
     from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
@@ -128,7 +131,7 @@ def compose_job_config(overrides: list[str]):
 
 def generate_dataset_if_missing(cfg, data_root: str | None, extra: list[str]) -> None:
     """Run ``srl-generate`` once, in this process, when the dataset folder has no ``dataset.json`` (no lock and
-    no staleness check: the jobs' own ``srl.build.ensure_dataset`` checks staleness)."""
+    no staleness check: the jobs' own ``srl.run.build.ensure_dataset`` checks staleness)."""
     folder = Path(str(cfg.dataset.dir))
     if (folder / "dataset.json").exists():
         print(f"[sweep] dataset {folder} present")
@@ -235,7 +238,9 @@ def plan_rerun(sweep_dir: Path, columns: list[dict], seeds: list[int], compose_c
 
 def compose_plain(overrides: list[str]) -> dict:
     """A job's config as Hydra saves it (``.hydra/config.yaml``: unresolved), as plain data."""
-    from omegaconf import OmegaConf
+    from omegaconf import (
+        OmegaConf,  # lazy: Hydra and OmegaConf stay out of `status` (fast)
+    )
 
     return yaml.safe_load(OmegaConf.to_yaml(compose_job_config(overrides))) or {}
 
@@ -353,7 +358,9 @@ def sweep(argv: list[str] | None = None) -> int:
         return status(argv[1:])
     name, opts, extra = parse_argv(argv)
     if (yaml.safe_load(definition_path(name).read_text()) or {}).get("kind") == "rl":  # an RL table: sweeps.rl_run
-        from sweeps.rl_run import rl_sweep
+        from sweeps.rl_run import (
+            rl_sweep,  # lazy: the RL sweep's modules, only for an RL definition
+        )
 
         return rl_sweep(definition_path(name), argv[1:])
     d = load_definition(name)
@@ -392,7 +399,7 @@ def sweep(argv: list[str] | None = None) -> int:
     cfg = compose_job_config([*job_overrides, f"experiment=cols/{columns[0]['column']}", f"seed={seeds[0]}"])
 
     threads = asked_threads or (max(1, cores // jobs) if launcher != "slurm" else None)
-    cmd = [sys.executable, "-m", "sweeps.job" if runner == "job" else "srl.train", "-m",
+    cmd = [sys.executable, "-m", "sweeps.job" if runner == "job" else "srl.run.cli", "-m",
            "experiment=" + ",".join(f"cols/{c['column']}" for c in columns),
            "seed=" + ",".join(map(str, seeds)), *common, f"sweep_name={sweep_name}",
            f"hydra.sweep.dir={sweep_dir}", f"hydra.sweep.subdir={SUBDIR}", "hydra.job.name=train"]
@@ -516,7 +523,9 @@ def sweep(argv: list[str] | None = None) -> int:
     (sweep_dir / "sweep.json").write_text(json.dumps(manifest, indent=2))
     if rc:
         print(f"[sweep] the multirun exited with status {rc} (see {sweep_dir / 'sweep.log'}); collecting anyway")
-    from sweeps.collect import collect  # matplotlib: only once there is something to collect
+    from sweeps.collect import (
+        collect,  # lazy: matplotlib, only once there is something to collect
+    )
 
     summary = collect(sweep_dir)
     print(Path(summary["results_md"]).read_text())

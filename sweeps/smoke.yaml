@@ -5,7 +5,7 @@ name: smoke
 table: 2
 dataset: tiny_button
 columns:
-  - {column: ground_truth, paper: ground_truth}
+  - {column: ground_truth, paper: ground_truth, floor: true}  # the KNN-MSE floor: every ratio divides by it
   - {column: priors5_freeze3, paper: priors5}
   - {column: supervised, paper: supervised}
 seeds: [0]

@@ -4,7 +4,7 @@ name: table1
 table: 1                      # the paper's table number (method names below are those of paper_tables.csv)
 dataset: mobile_robot
 columns:                      # in the paper's order: our column (conf/experiment/cols/<column>.yaml) -> paper method
-  - {column: ground_truth, paper: ground_truth}
+  - {column: ground_truth, paper: ground_truth, floor: true}  # the KNN-MSE floor: every ratio divides by it
   - {column: supervised, paper: supervised}
   - {column: priors4_freeze3, paper: priors4_freeze3}
   - {column: priors5_freeze3, paper: priors5_freeze3}

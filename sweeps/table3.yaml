@@ -4,7 +4,7 @@ name: table3
 table: 3
 dataset: complex_3d
 columns:
-  - {column: ground_truth, paper: ground_truth}
+  - {column: ground_truth, paper: ground_truth, floor: true}  # the KNN-MSE floor: every ratio divides by it
   - {column: supervised, paper: supervised}
   - {column: priors4_freeze3, paper: priors4}
   - {column: priors5_freeze3, paper: priors5}

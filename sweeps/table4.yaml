@@ -4,7 +4,7 @@ name: table4
 table: 4
 dataset: colorful75
 columns:
-  - {column: ground_truth, paper: ground_truth}
+  - {column: ground_truth, paper: ground_truth, floor: true}  # the KNN-MSE floor: every ratio divides by it
   - {column: supervised, paper: supervised}
   - {column: autoencoder, paper: autoencoder}
   - {column: priors5_ref_button, paper: priors5_ref_button}

@@ -13,7 +13,7 @@ import lightning as L
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import srl.training as training  # noqa: E402
+import srl.run.training as training  # noqa: E402
 
 
 def fingerprint(batch) -> str:
@@ -40,8 +40,8 @@ def _patch():
     """Extra callback + small validation batches, for this script's process only (rank 0 and rank 1)."""
     callbacks, datamodule = training.build_callbacks, training.build_datamodule
 
-    def small_eval_batches(cfg, path):
-        dm = datamodule(cfg, path)
+    def small_eval_batches(cfg, path, *settings):
+        dm = datamodule(cfg, path, *settings)
         dm.eval_batch_size = int(os.environ.get("SRL_EVAL_BATCH", dm.eval_batch_size))  # several val batches
         return dm
 
@@ -51,7 +51,7 @@ def _patch():
 
 
 if __name__ == "__main__":
-    from srl.train import main
+    from srl.run.cli import train_main as main
 
     _patch()
     main()

@@ -1,4 +1,4 @@
-"""The fixed baselines (srl/baselines.py): raw pixels and PCA of the training images, with analytic answers,
+"""The fixed baselines (srl/methods/fixed.py): raw pixels and PCA of the training images, with analytic answers,
 and their run folders through srl-train and srl-evaluate on the synthetic dataset."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ import torch
 from hydra_utils import compose_train
 from omegaconf import OmegaConf
 
-from srl.baselines import PCA, FixedRepresentation, downsample, downsample_chunked
-from srl.evaluate import main as evaluate_main
-from srl.training import run
+from srl.methods.fixed import PCA, FixedRepresentation, downsample, downsample_chunked
+from srl.run.cli import evaluate_main
+from srl.run.training import run
 
 
 def test_downsample_is_a_block_mean():

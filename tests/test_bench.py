@@ -8,7 +8,7 @@ import torch
 
 from bench import bench_gpu
 from bench.loop_common import build, sample_batches, time_bare, time_loop
-from srl.build import resolve_precision
+from srl.run.build import resolve_precision
 
 needs_no_cuda = pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")
 

@@ -7,9 +7,9 @@ import pytest
 from hydra_utils import compose_train, group_options
 from omegaconf import OmegaConf
 
-from srl.build import build_datamodule, build_module
-from srl.config import ConfigError, check_config
-from srl.data import SRLDataModule
+from srl.data.datamodule import SRLDataModule
+from srl.run.build import build_datamodule, build_module
+from srl.run.config import ConfigError, check_config
 
 GROUPS = ["dataset", "priors", "backbone", "method", "trainer", "logger", "callbacks", "profile", "experiment",
           "debug"]

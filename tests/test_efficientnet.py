@@ -18,8 +18,8 @@ from srl.backbones.efficientnet import (
     lite0_classifier,
     lite0_weights_path,
 )
-from srl.data import SRLDataModule
-from srl.methods.priors import PriorsModule
+from srl.data.datamodule import SRLDataModule
+from srl.methods.combined import PriorsModule
 
 # Top-5 ImageNet logits of the two photos (preparation: _photo_batch), computed with an independent
 # implementation, efficientnet_lite_pytorch 0.1.0 (efficientnet_pytorch's Lite fork, static TF "same" padding for
@@ -239,7 +239,7 @@ def test_bench_smoke(capsys):
 
 def test_registered_backbone():
     from srl.backbones import BACKBONES, build_encoder
-    from srl.feature_cache import decide
+    from srl.backbones.feature_cache import decide
 
     spec = BACKBONES["efficientnet_lite0"]
     assert spec.cls is EfficientNetLiteEncoder and spec.depth == 18 and spec.pretrained and spec.input_norm

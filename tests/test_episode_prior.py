@@ -10,11 +10,11 @@ import pytest
 import torch
 from hydra_utils import compose_train
 
-from srl import pairs as P
 from srl import priors
-from srl.methods.priors import PriorsModule
+from srl.methods.combined import PriorsModule
+from srl.priors import pairs as P
 from srl.priors import reverse_gradient
-from srl.training import run
+from srl.run.training import run
 
 
 def test_episode_discrimination_loss_analytic():

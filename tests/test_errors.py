@@ -50,7 +50,7 @@ def test_user_error_classification():
 
 
 def test_srl_train_cli(tmp_path):
-    res = _cli(tmp_path, "-m", "srl.train", "state_dim=0", f"hydra.run.dir={tmp_path / 'run'}",
+    res = _cli(tmp_path, "-m", "srl.run.cli", "state_dim=0", f"hydra.run.dir={tmp_path / 'run'}",
                f"data_root={tmp_path / 'data'}")
     _one_line(res, "srl-train", "state_dim: must be >= 1, got 0")
     _failed_record(tmp_path / "run", "ConfigError")
@@ -60,7 +60,7 @@ def _train_error(tmp_path, name, overrides) -> tuple[str, dict]:
     """srl-train's job in this process: the message srl-train would print and the failure record it wrote."""
     from hydra_utils import compose_train
 
-    from srl.training import run
+    from srl.run.training import run
 
     run_dir = tmp_path / name
     with pytest.raises(Exception) as info:
@@ -93,7 +93,7 @@ def test_srl_evaluate_errors(tmp_path, synthetic_dir, capsys, monkeypatch):
     from hydra_utils import compose_train
     from omegaconf import OmegaConf
 
-    import srl.evaluate as evaluate
+    import srl.run.cli as evaluate
 
     run_dir = tmp_path / "run"
     (run_dir / ".hydra").mkdir(parents=True)
@@ -103,13 +103,13 @@ def test_srl_evaluate_errors(tmp_path, synthetic_dir, capsys, monkeypatch):
     for target, needle in ((tmp_path / "nope", "no such run folder or checkpoint"),
                            (tmp_path, ".hydra/config.yaml: missing"), (run_dir, "no checkpoint to evaluate")):
         with pytest.raises(SystemExit) as info:
-            evaluate.main([str(target)])
+            evaluate.evaluate_main([str(target)])
         err = capsys.readouterr().err
         assert info.value.code == 2 and err.startswith("srl-evaluate: error: ") and needle in err
         assert err.count("\n") == 1
     ckpt = run_dir / "checkpoints" / "last.ckpt"
     ckpt.write_bytes(b"\x80\x04truncated")
-    res = _cli(tmp_path, "-m", "srl.evaluate", str(run_dir))  # the real CLI
+    res = _cli(tmp_path, "-m", "srl.run.cli", "evaluate", str(run_dir))  # the real CLI
     _one_line(res, "srl-evaluate", str(ckpt), "not a readable checkpoint")
 
     def bug(target):
@@ -117,7 +117,7 @@ def test_srl_evaluate_errors(tmp_path, synthetic_dir, capsys, monkeypatch):
 
     monkeypatch.setattr(evaluate, "load_run", bug)  # a bug is not a user error: it propagates (traceback)
     with pytest.raises(ZeroDivisionError):
-        evaluate.main([str(run_dir)])
+        evaluate.evaluate_main([str(run_dir)])
 
 
 def test_srl_generate_cli(tmp_path):
@@ -149,7 +149,7 @@ def small_run(tiny_button_dir, tmp_path_factory):
     from hydra_utils import compose_train
     from omegaconf import OmegaConf
 
-    from srl.training import run
+    from srl.run.training import run
 
     run_dir = tmp_path_factory.mktemp("small") / "run"
     overrides = [f"data_root={tiny_button_dir.parent}", "dataset=tiny_button", "debug=fast", "nieqa=true"]
@@ -160,7 +160,7 @@ def small_run(tiny_button_dir, tmp_path_factory):
 
 
 def test_small_run_records_nieqa_global_as_not_computable(small_run, capsys):
-    from srl.evaluate import main as evaluate_main
+    from srl.run.cli import evaluate_main
 
     run_dir, trained = small_run
     assert trained["status"] == "ok"
@@ -232,10 +232,10 @@ def test_scratch_of_a_live_writer_is_kept(tmp_path):
 
 
 @pytest.mark.parametrize("module, prog, override, needle", [
-    ("srl.train", "srl-train", "dataset=nope", "Could not find 'dataset/nope'"),
+    ("srl.run.cli", "srl-train", "dataset=nope", "Could not find 'dataset/nope'"),
     ("sim.generate", "srl-generate", "dataset=nope", "Could not find 'dataset/nope'"),
     ("srl.rl.cli", "srl-rl", "env=nope", "Could not find 'env/nope'"),
-    ("srl.train", "srl-train", "no_such_key=1", "Could not override 'no_such_key'"),
+    ("srl.run.cli", "srl-train", "no_such_key=1", "Could not override 'no_such_key'"),
 ])
 def test_config_hydra_cannot_compose_is_one_line(tmp_path, module, prog, override, needle):
     # Hydra's own report is several lines and exit 1; sim.hydra_cli composes first and reports it in one
@@ -246,7 +246,7 @@ def test_config_hydra_cannot_compose_is_one_line(tmp_path, module, prog, overrid
 @pytest.mark.parametrize("override, key", [("epochs=", "epochs"), ("lr=abc", "lr"),
                                            ("priors.weights.temporal=x", "priors.weights.temporal")])
 def test_config_value_that_is_not_a_number_names_its_key(tmp_path, override, key):
-    res = _cli(tmp_path, "-m", "srl.train", override, f"hydra.run.dir={tmp_path / 'run'}",
+    res = _cli(tmp_path, "-m", "srl.run.cli", override, f"hydra.run.dir={tmp_path / 'run'}",
                f"data_root={tmp_path / 'data'}")
     _one_line(res, "srl-train", f"{key}: expected")
     _failed_record(tmp_path / "run", "ConfigError")

@@ -9,8 +9,8 @@ import pytest
 from hydra_utils import compose_train
 
 from bench.browser import CHROMIUM, open_viewer
-from srl.evaluate import main as evaluate_main
-from srl.training import run
+from srl.run.cli import evaluate_main
+from srl.run.training import run
 
 
 @pytest.fixture(scope="module")

@@ -1,5 +1,6 @@
-"""docs/extending.md's three recipes, each followed once through its registry alone: a prior, a method and a
-backbone added by a test (nothing else in the project names them), then a real training job that uses it."""
+"""docs/extending.md's recipes, each followed once through its registry alone: a prior, a prior with a pair set of
+its own, a method and a backbone added by a test (nothing else in the project names them), then a real training job
+that uses it."""
 
 from __future__ import annotations
 
@@ -14,8 +15,8 @@ from torch import nn
 from srl.backbones import BACKBONES, FreezableEncoder, register_backbone
 from srl.backbones.base import mlp_head
 from srl.methods import METHODS, Method, register_method
-from srl.priors import PRIORS, register_prior
-from srl.training import run
+from srl.priors import PAIR_SETS, PRIORS, register_pair_set, register_prior
+from srl.run.training import run
 
 
 def _rows(run_dir):
@@ -45,6 +46,38 @@ def test_recipe_prior(toy_prior, synthetic_dir, tmp_path):
     assert json.loads((tmp_path / "metrics.json").read_text())["status"] == "ok"
 
 
+@pytest.fixture
+def toy_pair_set():
+    # recipe 1b: a prior that needs a new kind of pair: the pair set, registered by name with its builder, then the
+    # prior naming it
+    @register_pair_set("toy_across")
+    def toy_across(batch, ctx, built):
+        """Each transition's frame t with the next transition's frame t+1, when they are of two sequences."""
+        t, t1, ep = batch["idx_t"], batch["idx_t1"], batch["episode"]
+        pairs = torch.stack([t[:-1], t1[1:]], 1)
+        return {"toy_across": pairs[ep[:-1] != ep[1:]]}
+
+    @register_prior("toy_apart", pairs=("toy_across",))
+    def toy_apart(x, head=None):
+        pr = x.pairs["toy_across"]
+        if len(pr) == 0:
+            return x.s_all.sum() * 0.0
+        return torch.exp(-((x.s_all[pr[:, 0]] - x.s_all[pr[:, 1]]) ** 2).sum(-1)).mean()  # push them apart
+
+    yield toy_apart
+    del PRIORS["toy_apart"], PAIR_SETS["toy_across"]
+
+
+def test_recipe_prior_with_a_pair_set(toy_pair_set, synthetic_dir, tmp_path):
+    run(compose_train([f"dataset.dir={synthetic_dir}", "state_dim=2", "debug=fast", "priors=four",
+                       "+priors.weights.toy_apart=1.0", "callbacks.viewer=false"], tmp_path))
+    rows = _rows(tmp_path)
+    pairs = [float(r["pairs/toy_across"]) for r in rows if r.get("pairs/toy_across")]
+    losses = [float(r["train/toy_apart"]) for r in rows if r.get("train/toy_apart")]
+    assert pairs and all(p > 0 for p in pairs) and losses and all(0 <= v <= 1 for v in losses)
+    assert json.loads((tmp_path / "metrics.json").read_text())["status"] == "ok"
+
+
 class _MeanColour:
     """A representation with no training: the image's mean colour (3 values)."""
 
@@ -61,8 +94,8 @@ class _MeanColour:
 @pytest.fixture
 def toy_method():
     # recipe 2: a method is its builder, what it trains on and whether it trains
-    register_method(Method("toy_mean_colour", data="frames", trains=False, build=lambda cfg, dm, enc: _MeanColour(),
-                           refit=True))
+    register_method(Method("toy_mean_colour", data="frames", trains=False,
+                           build=lambda cfg, dm, encoder, settings: _MeanColour(), refit=True))
     yield
     del METHODS["toy_mean_colour"]
 
@@ -104,7 +137,7 @@ def toy_backbone():
 
 
 def test_recipe_backbone(toy_backbone, synthetic_dir, tmp_path):
-    from srl.config import ConfigError, check_config
+    from srl.run.config import ConfigError, check_config
 
     with pytest.raises(ConfigError, match=r"backbone\.freeze: 3 is outside 0\.\.2 for toy_two_conv \(conv1, conv2\)"):
         check_config(compose_train(["backbone.name=toy_two_conv", "backbone.freeze=3"], tmp_path))

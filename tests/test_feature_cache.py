@@ -1,4 +1,4 @@
-"""Frozen-prefix cache (srl.feature_cache + EncoderModule hooks): same results as the uncached path, a clear
+"""Frozen-prefix cache (srl.backbones.feature_cache + EncoderModule hooks): same results as the uncached path, a clear
 fallback over the memory budget, never fed the DAE's noisy training input."""
 
 from __future__ import annotations
@@ -8,11 +8,11 @@ import pytest
 import torch
 
 from srl.backbones import CNNEncoder, ResNetEncoder
-from srl.data import SRLDataModule
-from srl.evaluation import encode_frames
-from srl.feature_cache import FrozenPrefixCache, cache_key, decide
+from srl.backbones.feature_cache import FrozenPrefixCache, cache_key, decide
+from srl.data.datamodule import SRLDataModule
 from srl.methods.autoencoder import AutoencoderModule
-from srl.methods.priors import PriorsModule
+from srl.methods.combined import PriorsModule
+from srl.report.evaluation import encode_frames
 
 WEIGHTS = {"temporal": 1.0, "proportionality": 1.0, "repeatability": 1.0, "causality": 1.0}
 

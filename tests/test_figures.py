@@ -75,8 +75,10 @@ def test_learning_curves_of_ok_trained_jobs(tmp_path):
 
 
 def test_paper_ratio_and_ratios():
-    cols = [{"column": "priors5_freeze3", "paper": "priors5"}, {"column": "mine", "paper": None}]
-    assert figures.paper_ratios(load_paper(), 2, cols) == {"priors5_freeze3": pytest.approx(0.053 / 0.024)}
+    cols = [{"column": "ground_truth", "paper": "ground_truth", "floor": True},
+            {"column": "priors5_freeze3", "paper": "priors5"}, {"column": "mine", "paper": None}]
+    assert figures.paper_ratios(load_paper(), 2, cols) == {"ground_truth": 1.0,
+                                                           "priors5_freeze3": pytest.approx(0.053 / 0.024)}
     assert figures.paper_ratios(load_paper(), None, cols) == {}
     rows = [{"column": "x", "seed": "0", "split": "val", "metric": "knn_mse", "value": "0.3"},
             {"column": "x", "seed": "0", "split": "val", "metric": "knn_mse_floor", "value": "0.1"},
@@ -86,7 +88,8 @@ def test_paper_ratio_and_ratios():
 
 
 def test_collect_writes_both_figures(tmp_path):
-    cols = [{"column": "ground_truth", "paper": "ground_truth"}, {"column": "supervised", "paper": "supervised"},
+    cols = [{"column": "ground_truth", "paper": "ground_truth", "floor": True},
+            {"column": "supervised", "paper": "supervised"},
             {"column": "priors5_freeze3", "paper": "priors5"}, {"column": "autoencoder", "paper": "autoencoder"}]
     (tmp_path / "sweep.json").write_text(json.dumps({"name": "t", "table": 2, "dataset": "d", "profile": "cpu",
                                                      "columns": cols, "seeds": [0, 1, 2]}))

@@ -69,7 +69,7 @@ def test_cli_errors(tmp_path):
 
 
 def test_cli_refuses_an_image_size_srl_train_cannot_use(tmp_path):
-    """srl-train needs a multiple of 32 (srl.config.check_config): srl-generate refuses the others up front."""
+    """srl-train needs a multiple of 32 (srl.run.config.check_config): srl-generate refuses the others up front."""
     res = _cli(tmp_path, "dataset=tiny_mobile", "image_size=50", "workers=1")
     lines = res.stderr.strip().splitlines()
     assert res.returncode == 2 and len(lines) == 1, res.stderr

@@ -1,9 +1,10 @@
-"""Known-answer tests for srl.metrics (pure NumPy; no torch/lightning needed)."""
+"""Known-answer tests for srl.metrics.scores (pure NumPy; no torch/lightning needed)."""
 
 import numpy as np
 import pytest
 
-from srl.metrics import (
+from srl.metrics.nieqa import NotComputable, asim, nieqa, nieqa_global, nieqa_local
+from srl.metrics.scores import (
     all_metrics,
     gt_correlation,
     knn_indices,
@@ -11,7 +12,6 @@ from srl.metrics import (
     linear_probe_r2,
     sequence_clustering_index,
 )
-from srl.nieqa import NotComputable, asim, nieqa, nieqa_global, nieqa_local
 
 
 def _rotation(rng, d):
@@ -248,8 +248,8 @@ def test_high_dimensional_knn_is_exact_and_matches_the_kd_tree():
     neighbours as the kd-tree, nearest first, self excluded, duplicates kept."""
     from scipy.spatial import cKDTree
 
-    from srl.metrics import knn_indices
-    from srl.neighbours import BRUTE_FORCE_DIM, knn_brute
+    from srl.metrics.neighbours import BRUTE_FORCE_DIM, knn_brute
+    from srl.metrics.scores import knn_indices
 
     rng = np.random.default_rng(0)
     x = rng.normal(size=(300, BRUTE_FORCE_DIM + 8))

@@ -1,4 +1,4 @@
-"""``method.min_steps``: the autoencoder trains at least that many optimizer steps (srl.build.resolve_epochs)."""
+"""``method.min_steps``: the autoencoder trains at least that many optimizer steps (srl.run.build.resolve_epochs)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import csv
 
 from hydra_utils import compose_train
 
-from srl.build import resolve_epochs
-from srl.training import run
+from srl.run.build import resolve_epochs
+from srl.run.training import run
 
 
 def test_resolve_epochs():

@@ -13,11 +13,11 @@ import torch
 from hydra_utils import compose_train
 from synthetic import make_synthetic
 
-from srl.config import ConfigError, check_config
 from srl.errors import user_error_message
-from srl.methods.priors import PriorsModule
+from srl.methods.combined import PriorsModule
 from srl.methods.vae import VAEModule
-from srl.training import run
+from srl.run.config import ConfigError, check_config
+from srl.run.training import run
 
 FAST = ["debug=fast", "evaluate_at_end=false", "callbacks.viewer=false", "priors.reference.tolerance=[0.5,0.5]"]
 #: column -> the train/* values its run logs
@@ -119,8 +119,8 @@ def test_inverse_model_on_a_dataset_without_actions(tmp_path):
 def test_reconstruction_of_a_subset_of_the_frames(synthetic_dir, tmp_path):
     """priors.reconstruction_frames=K: the decoder sees K of the step's distinct frames, and the loss is the MSE of
     exactly those rows against exactly those frames; null decodes them all."""
-    from srl.data import SRLDataModule
-    from srl.model_losses import reconstruction_mse
+    from srl.data.datamodule import SRLDataModule
+    from srl.priors.model_losses import reconstruction_mse
 
     dm = SRLDataModule(path=str(synthetic_dir), batch_size=16, groups_per_batch=2, seed=0)
     dm.setup("fit")

@@ -1,4 +1,4 @@
-"""Analytic checks of srl-zoo's model losses (srl.model_losses), their registry entries beside the priors, the
+"""Analytic checks of srl-zoo's model losses (srl.priors.model_losses), their registry entries beside the priors, the
 state split (priors.split) and the heads' context."""
 
 import math
@@ -6,9 +6,9 @@ import math
 import pytest
 import torch
 
-from srl import model_losses as M
 from srl import priors
-from srl.methods.priors import PriorsModule
+from srl.methods.combined import PriorsModule
+from srl.priors import model_losses as M
 
 torch.set_num_threads(1)
 ACTIONS = 5

@@ -8,7 +8,6 @@ import pytest
 import torch
 from torch import nn
 
-from srl.autoencoder import ConvDecoder, DenoisingAutoencoder
 from srl.backbones import (
     IMAGENET_MEAN,
     IMAGENET_STD,
@@ -18,6 +17,7 @@ from srl.backbones import (
     build_encoder,
     preprocess,
 )
+from srl.priors.decoder import ConvDecoder, DenoisingAutoencoder
 
 torch.set_num_threads(2)
 

@@ -1,4 +1,4 @@
-"""Pair masks in srl.pairs against brute-force Python double loops."""
+"""Pair masks in srl.priors.pairs against brute-force Python double loops."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from srl import pairs as P
+from srl.priors import pairs as P
 
 torch.set_num_threads(1)
 

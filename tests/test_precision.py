@@ -1,11 +1,11 @@
-"""precision=auto (srl.build.resolve_precision): bf16-mixed where bf16 is native, 32-true elsewhere; other values
+"""precision=auto (srl.run.build.resolve_precision): bf16-mixed where bf16 is native, 32-true elsewhere; other values
 pass through unchanged."""
 
 from __future__ import annotations
 
 import torch
 
-from srl.build import cpu_has_native_bf16, resolve_precision
+from srl.run.build import cpu_has_native_bf16, resolve_precision
 
 
 def test_explicit_values_pass_through():

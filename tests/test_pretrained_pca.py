@@ -9,12 +9,16 @@ import pytest
 import torch
 from hydra_utils import compose_train
 
-from srl.config import ConfigError, check_config
-from srl.data import SRLDataModule
-from srl.feature_cache import FP32
-from srl.methods.priors import PriorsModule
-from srl.pretrained_features import PretrainedPCA
-from srl.training import run
+from srl.backbones.feature_cache import FP32
+from srl.data.datamodule import SRLDataModule
+from srl.methods.combined import PriorsModule
+from srl.methods.pretrained_pca import PretrainedPCA as _PretrainedPCA
+from srl.run.config import ConfigError, check_config
+from srl.run.training import run
+
+
+def PretrainedPCA(state_dim, backbone="efficientnet_lite0", **kw):  # noqa: N802 (the class, with the yaml's backbone)
+    return _PretrainedPCA(state_dim, backbone=backbone, **kw)
 
 
 def test_features_are_the_frozen_imagenet_trunk_and_pca_uses_training_frames_only():

@@ -10,10 +10,10 @@ from hydra_utils import compose_train
 from omegaconf import OmegaConf
 
 from srl.backbones import preprocess
-from srl.evaluate import main as evaluate_main
-from srl.evaluation import to_image
-from srl.plots import reconstruction_figure
-from srl.training import run
+from srl.report.evaluation import to_image
+from srl.report.plots import reconstruction_figure
+from srl.run.cli import evaluate_main
+from srl.run.training import run
 
 
 @pytest.mark.parametrize("mode", ["simple", "imagenet"])
@@ -51,7 +51,7 @@ def test_no_reconstruction_figure_for_the_priors(synthetic_dir, tmp_path):
 
 
 def test_pixel_weights_favour_the_pixels_that_change():
-    from srl.baselines import pixel_weights
+    from srl.methods.fixed import pixel_weights
 
     frames = np.full((4, 2, 2, 3), 128, np.uint8)
     frames[:, 0, 0, :] = [[0] * 3, [255] * 3, [0] * 3, [255] * 3]  # one pixel alternates black/white: σ = 0.5

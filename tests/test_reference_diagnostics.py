@@ -10,8 +10,8 @@ import pytest
 import torch
 from hydra_utils import compose_train
 
-from srl.methods.priors import PriorsModule
-from srl.training import run
+from srl.methods.combined import PriorsModule
+from srl.run.training import run
 
 FAST = ["debug=fast", "callbacks.plot=end"]
 

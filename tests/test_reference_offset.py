@@ -1,11 +1,11 @@
-"""srl/reference_offset.py: the reference-offset spread on states with known per-sequence offsets."""
+"""srl/metrics/reference_offset.py: the reference-offset spread on states with known per-sequence offsets."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from srl.reference_offset import reference_offset
+from srl.metrics.reference_offset import reference_offset
 
 
 def _sequences(offsets):

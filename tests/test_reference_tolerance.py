@@ -1,13 +1,19 @@
 """The fifth prior's reference region: priors.reference.tolerance > the dataset preset's reference_tolerance >
-the point's own tolerance in dataset.json (srl.build.reference_tolerance, srl.data.resolve_reference)."""
+the point's own tolerance in dataset.json (the priors settings' reference_tolerance,
+srl.data.datamodule.resolve_reference)."""
 
 from __future__ import annotations
 
 import numpy as np
 from hydra_utils import compose_train
 
-from srl.build import reference_tolerance
-from srl.data import resolve_reference
+from srl.data.datamodule import resolve_reference
+from srl.run.config import method_settings
+
+
+def reference_tolerance(cfg):
+    tol = method_settings(cfg).reference_tolerance
+    return None if tol is None else list(tol)
 
 
 def test_mobile_robot_preset_uses_the_papers_region():

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from hydra_utils import compose_train
 
-from srl.training import run as train
+from srl.run.training import run as train
 
 ROOT = Path(__file__).resolve().parent.parent
 # a few hundred steps of a tiny task: 8-step episodes, 32-step rollouts, 2 evaluation episodes

@@ -8,8 +8,8 @@ import pytest
 from hydra_utils import compose_train, group_options
 from omegaconf import OmegaConf
 
-from srl.rl.envs import OBS_TYPES
 from srl.rl.job import RLConfigError, build_spec
+from srl.rl.observations import OBSERVATIONS as OBS_TYPES
 from srl.rl.task import GOAL_REWARD
 
 

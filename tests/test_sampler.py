@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from srl.pairs import causality_mask, same_action_mask
-from srl.sampler import GroupedBatchSampler
+from srl.data.sampler import GroupedBatchSampler
+from srl.priors.pairs import causality_mask, same_action_mask
 
 torch.set_num_threads(1)
 

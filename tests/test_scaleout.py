@@ -46,7 +46,7 @@ def test_sweep_through_submitit_local_executor(data_root, tiny_button_dir, tmp_p
     definition = tmp_path / "two.yaml"
     definition.write_text(yaml.safe_dump({
         "name": "two", "table": 2, "dataset": "tiny_button", "seeds": [100],
-        "columns": [{"column": "ground_truth", "paper": "ground_truth"},
+        "columns": [{"column": "ground_truth", "paper": "ground_truth", "floor": True},
                     {"column": "priors5_freeze3", "paper": "priors5"}],
         "profiles": {"cpu": ["profile=cpu"]}, "overrides": ["debug=fast"]}))
     sweep = tmp_path / "sweep"
@@ -74,7 +74,7 @@ def _gather_worker(rank: int, world: int, port: int, out: str):
     import torch
     import torch.distributed as dist
 
-    from srl.callbacks import _gather_frames
+    from srl.report.callbacks import _gather_frames
 
     os.environ.update(MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port))
     dist.init_process_group("gloo", rank=rank, world_size=world)
@@ -98,7 +98,7 @@ def test_gather_frames_two_processes(tmp_path):
 
     import torch.multiprocessing as mp
 
-    import srl.callbacks  # noqa: F401 (imported once here: the forked workers inherit it)
+    import srl.report.callbacks  # noqa: F401 (imported once here: the forked workers inherit it)
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -120,8 +120,8 @@ def test_ddp_two_cpu_processes(tiny_button_dir, tmp_path):
     from ddp_driver import fingerprint
     from hydra_utils import compose_train
 
-    from srl.build import build_datamodule
-    from srl.metrics import knn_mse
+    from srl.metrics.scores import knn_mse
+    from srl.run.build import build_datamodule
 
     run_dir, rec = tmp_path / "run", tmp_path / "batches"
     overrides = ["dataset=tiny_button", f"data_root={tiny_button_dir.parent}", "epochs=2", "batch_size=10"]

@@ -158,7 +158,7 @@ def test_a_failing_job_is_reported_and_the_others_run(data_root, tiny_button_dir
     definition = tmp_path / "broken.yaml"
     definition.write_text(yaml.safe_dump({
         "name": "broken", "table": 2, "dataset": "tiny_button", "seeds": [0],
-        "columns": [{"column": "ground_truth", "paper": "ground_truth"}, {"column": "priors5_freeze3",
+        "columns": [{"column": "ground_truth", "paper": "ground_truth", "floor": True}, {"column": "priors5_freeze3",
                                                                           "paper": "priors5"}],
         "profiles": {"cpu": ["profile=cpu"]}, "overrides": ["debug=fast"]}))
     sweep = tmp_path / "sweep"
@@ -185,7 +185,8 @@ def _job(sweep: Path, name: str, column: str, seed: int, metrics: dict | None) -
 
 
 def test_collector_on_a_hand_made_sweep(tmp_path):
-    cols = [{"column": "ground_truth", "paper": "ground_truth"}, {"column": "priors5_freeze3", "paper": "priors5"},
+    cols = [{"column": "ground_truth", "paper": "ground_truth", "floor": True},
+            {"column": "priors5_freeze3", "paper": "priors5"},
             {"column": "autoencoder", "paper": "autoencoder"}]
     (tmp_path / "sweep.json").write_text(json.dumps({"name": "t", "table": 2, "dataset": "d", "profile": "cpu",
                                                      "columns": cols, "seeds": [0, 1, 2]}))
@@ -266,7 +267,8 @@ def test_results_md_shows_the_sweep_folder_relative(tmp_path, monkeypatch):
 
 def test_collector_merges_the_pieces_of_one_table(tmp_path):
     """Seeds 0-1 and seed 2 of a table, run as two sweeps, collect into one table; other tables are refused."""
-    cols = [{"column": "ground_truth", "paper": "ground_truth"}, {"column": "priors5_freeze3", "paper": "priors5"}]
+    cols = [{"column": "ground_truth", "paper": "ground_truth", "floor": True},
+            {"column": "priors5_freeze3", "paper": "priors5"}]
     first, second, out = tmp_path / "s01", tmp_path / "s2", tmp_path / "merged"
     for folder, seeds in ((first, [0, 1]), (second, [2])):
         folder.mkdir()
@@ -301,7 +303,8 @@ def test_collector_restores_a_piece_from_its_committed_csv(tmp_path):
     """A piece whose folder is gone comes back from its results.csv (``--rows``): the table is the one the two
     folders give; a (column, seed) both in a folder and in the file, or a file that is not a results.csv, is the
     user's error, one line naming the file."""
-    cols = [{"column": "ground_truth", "paper": "ground_truth"}, {"column": "priors5_freeze3", "paper": "priors5"}]
+    cols = [{"column": "ground_truth", "paper": "ground_truth", "floor": True},
+            {"column": "priors5_freeze3", "paper": "priors5"}]
     first, second = tmp_path / "s01", tmp_path / "s2"
     for folder, seeds in ((first, [0, 1]), (second, [2])):
         folder.mkdir()

@@ -10,8 +10,8 @@ from hydra_utils import compose_train
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 from tensorboard.plugins.hparams import plugin_data_pb2
 
-from srl.build import build_loggers
-from srl.training import run
+from srl.run.build import build_loggers
+from srl.run.training import run
 
 EPOCHS = 3
 

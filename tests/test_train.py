@@ -13,7 +13,7 @@ import pytest
 import torch
 from hydra_utils import compose_train
 
-from srl.training import run
+from srl.run.training import run
 
 FAST = ["debug=fast", "callbacks.plot=end"]
 
@@ -121,7 +121,7 @@ def test_cli_main_job_writes_run_folder(synthetic_dir, tmp_path):
     """The real console script, from another working directory."""
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     out = tmp_path / "cli"
-    cmd = [sys.executable, "-m", "srl.train", f"dataset.dir={synthetic_dir}", "state_dim=2", "debug=fast",
+    cmd = [sys.executable, "-m", "srl.run.cli", f"dataset.dir={synthetic_dir}", "state_dim=2", "debug=fast",
            f"hydra.run.dir={out}"]
     res = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-3000:]
@@ -130,7 +130,7 @@ def test_cli_main_job_writes_run_folder(synthetic_dir, tmp_path):
 
 
 def test_cli_missing_dataset_message(tmp_path):
-    res = subprocess.run([sys.executable, "-m", "srl.train", "dataset=complex_3d", f"data_root={tmp_path}",
+    res = subprocess.run([sys.executable, "-m", "srl.run.cli", "dataset=complex_3d", f"data_root={tmp_path}",
                           f"hydra.run.dir={tmp_path / 'x'}"], cwd=tmp_path, capture_output=True, text=True,
                          timeout=300)
     assert res.returncode != 0
@@ -141,7 +141,7 @@ def test_a_dataset_from_an_older_scene_version_is_refused(tiny_button_dir, tmp_p
     """A scene change bumps SCENE_VERSION; data generated before it must not be trained on silently."""
     import shutil
 
-    from srl.config import ConfigError
+    from srl.run.config import ConfigError
 
     old = tmp_path / "tiny_button-64px"
     shutil.copytree(tiny_button_dir, old)

@@ -1,4 +1,4 @@
-"""viewer.html (srl/viewer.py): the page's content from arrays, and the page itself in a real headless Chromium
+"""viewer.html (srl/report/viewer.py): the page's content from arrays, and the page itself in a real headless Chromium
 (no script error, it draws, the hovered frame is shown, nothing is fetched from the network)."""
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from bench.browser import CHROMIUM, open_viewer
-from srl.metrics import knn_indices
-from srl.viewer import project, subsample, viewer_html, write_viewer
+from srl.metrics.scores import knn_indices
+from srl.report.viewer import project, subsample, viewer_html, write_viewer
 
 needs_chromium = pytest.mark.skipif(not Path(CHROMIUM).exists(),
                                     reason=f"{CHROMIUM} is absent: install it with apt-get install -y chromium")

@@ -1,4 +1,4 @@
-# EfficientNet-Lite0 (srl/efficientnet.py) with ImageNet weights -> average pool to pool_size x pool_size -> FC hidden
+# EfficientNet-Lite0 (srl/backbones/efficientnet.py) with ImageNet weights -> average pool to pool_size x pool_size -> FC hidden
 # -> ReLU -> FC state_dim. freeze = number of leading trunk children frozen (stem, block1..block16, head: 0..18; 18 =
 # only the FC head trains); frozen BatchNorm stays in eval mode.
 name: efficientnet_lite0
@@ -11,7 +11,7 @@ pool_size: 1           # 1 = global average pool (1280-d); 2 keeps a coarse 2x2 
 # else 32-true.
 precision: auto
 channels_last: true
-# frozen-prefix cache (srl/feature_cache.py): auto computes the frozen layers' output once per frame and trains the rest
+# frozen-prefix cache (srl/backbones/feature_cache.py): auto computes the frozen layers' output once per frame and trains the rest
 # from it (same results) from the depth registered for this encoder on; on | off force it.
 frozen_cache: auto
 frozen_cache_mb: 1024  # memory budget; over it, training runs through the frozen layers (a message says so)

@@ -9,7 +9,7 @@ normalize: imagenet    # input normalisation: imagenet (per-channel mean/std) | 
 # with AMX / AVX512-BF16), else 32-true; the paper profile sets bf16-mixed.
 precision: auto
 channels_last: true
-# frozen-prefix cache (srl/feature_cache.py): with freeze >= 6 (through layer2) "auto" computes the frozen layers'
+# frozen-prefix cache (srl/backbones/feature_cache.py): with freeze >= 6 (through layer2) "auto" computes the frozen layers'
 # output once per frame and trains the rest from it (same results); on | off force it.
 frozen_cache: auto
 frozen_cache_mb: 1024  # memory budget; over it, training runs through the frozen layers (a message says so)

@@ -7,5 +7,5 @@ min_steps: 3000        # train at least this many optimizer steps: epochs = max(
                        # docs/results/README.md).  0 turns it off; a shortened epoch (trainer.limit_train_batches)
                        # turns it off too.
 pixel_weighting: false # true: error weighted per pixel by (its std over the training frames + 0.02),
-                       # so that a small moving object counts (srl.baselines.pixel_weights; docs/results/README.md
+                       # so that a small moving object counts (srl.methods.fixed.pixel_weights; docs/results/README.md
                        # says what it did).  Off by default.

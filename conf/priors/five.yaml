@@ -10,7 +10,7 @@ weights:
   reference_point: 1.0   # other weights measured: docs/results/README.md (priors.weights.reference_point=3 to try it)
   episode: 0.0          # srl-zoo's episode prior (not in the paper): a same/different-sequence discriminator on
                         # state pairs, its gradient reversed into the encoder.  Columns priors{4,5}_episode.
-  # srl-zoo's model losses (not in the paper; srl/model_losses.py), each with a learnt head:
+  # srl-zoo's model losses (not in the paper; srl/priors/model_losses.py), each with a learnt head:
   inverse: 0.0          # inverse model: a_t from (s_t, s_t+1); cross-entropy over action ids, MSE for continuous ones
   forward: 0.0          # forward model: s_t+1 - s_t from (s_t, a_t), MSE
   reward: 0.0           # reward model: the class of the reward at t+1 from (s_t, s_t+1), cross-entropy

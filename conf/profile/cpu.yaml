@@ -1,5 +1,5 @@
 # @package _global_
-# CPU profile: 64 px images, small CNN, batches of 64 transitions, lr 1e-3 (see DESIGN.md's measurements).
+# CPU profile: 64 px images, small CNN, batches of 64 transitions, lr 1e-3 (the measurements: docs/benchmarks.md).
 image_size: 64
 batch_size: 64
 lr: 1e-3

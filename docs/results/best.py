@@ -21,10 +21,18 @@ if str(Path(__file__).resolve().parent) not in sys.path:  # results_csv.py besid
     sys.path.insert(0, str(Path(__file__).resolve().parent))
 from results_csv import load, rl_files, table_files  # noqa: E402
 
+from srl.methods import METHODS  # noqa: E402
+from sweeps.common import column_method  # noqa: E402
+
 #: metrics where larger is better; every other metric is ranked lowest first
 HIGHER = ("gt_corr_mean", "linear_probe_r2", "success_rate")
 #: columns that use the true state (the floor itself, or a regression onto it)
-USES_LABELS = ("ground_truth", "supervised")
+
+
+def uses_labels(column: str) -> bool:
+    """Whether the column's method reads the ground-truth states (its registry entry's ``uses_labels``)."""
+    method = column_method(column)
+    return method is not None and METHODS[method].uses_labels
 
 
 def means(paths: list[Path], metric: str, split: str | None = "val") -> dict[str, tuple[float, int]]:
@@ -40,7 +48,7 @@ def ranking(values: dict[str, tuple[float, int]], metric: str) -> list[tuple[str
 
 
 def best_without_labels(ranked: list[tuple[str, float, int]]) -> tuple[str, float, int] | None:
-    return next((r for r in ranked if r[0] not in USES_LABELS), None)
+    return next((r for r in ranked if not uses_labels(r[0])), None)
 
 
 def report(folder: Path, metric: str = "knn_mse_ratio", profile: str = "cpu") -> list[str]:
@@ -59,7 +67,7 @@ def report(folder: Path, metric: str = "knn_mse_ratio", profile: str = "cpu") ->
         lines.append("| rank | column | mean | seeds |")
         lines.append("|---|---|---|---|")
         for i, (c, m, n) in enumerate(ranked, 1):
-            lines.append(f"| {i} | {c}{' (labels)' if c in USES_LABELS else ''} | {m:.3g} | {n} |")
+            lines.append(f"| {i} | {c}{' (labels)' if uses_labels(c) else ''} | {m:.3g} | {n} |")
         lines.append("")
     rl = rl_files(folder)
     if rl:

@@ -12,8 +12,8 @@ import sys
 import numpy as np
 import torch
 
-from srl import pairs as P
-from srl.data import SRLDataModule
+from srl.data.datamodule import SRLDataModule
+from srl.priors import pairs as P
 
 
 def summary(x) -> str:

@@ -3,7 +3,7 @@ the input preprocessing.
 
 * :class:`FreezableEncoder` - base class: ``freeze`` leading children of the network are frozen (no grad, their
   BatchNorms kept in eval mode even after ``.train()``), and ``forward(x) == trainable_rest(frozen_prefix(x))``,
-  the contract :mod:`srl.feature_cache` relies on.
+  the contract :mod:`srl.backbones.feature_cache` relies on.
 * :func:`preprocess` - uint8 NHWC frames to float NCHW ("simple": x/255 - 0.5, "imagenet": per-channel
   ImageNet mean/std, as the pretrained encoders expect).
 
@@ -19,7 +19,7 @@ import torch
 from torch import Tensor, nn
 
 __all__ = ["IMAGENET_MEAN", "IMAGENET_STD", "FreezableEncoder", "check_freeze", "check_state_dim", "freeze_modules",
-           "load_checked", "mlp_head", "preprocess"]
+           "load_checked", "mlp_head", "parse_pretrained", "preprocess"]
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
@@ -35,6 +35,20 @@ def _as_int(value) -> int | None:
         return operator.index(value)  # int, numpy integers; not floats or strings
     except TypeError:
         return None
+
+
+def parse_pretrained(value) -> bool | str:
+    """``backbone.pretrained`` (or ``method.pretrained``) as the encoders take it: False for no weights (False, None,
+    or a string "", "false", "none", "null" from the command line), True for the backbone's own ImageNet weights
+    (True or "true"), else the path of a weights file, as a string."""
+    if value is None or value is False:
+        return False
+    if value is True:
+        return True
+    text = str(value).strip()
+    if text.lower() in ("", "false", "none", "null"):
+        return False
+    return True if text.lower() == "true" else text
 
 
 def check_state_dim(state_dim: int) -> int:
@@ -108,7 +122,7 @@ class FreezableEncoder(nn.Module):
         return [n for n, p in self.named_parameters() if p.requires_grad]
 
     # ``forward(x) == trainable_rest(frozen_prefix(x))``: the frozen prefix has no trainable parameter and
-    # its BatchNorms stay in eval mode, so its output is a fixed function of the input (srl.feature_cache).
+    # its BatchNorms stay in eval mode, so its output is a fixed function of the input (srl.backbones.feature_cache).
     def frozen_prefix(self, x: Tensor) -> Tensor:
         for m in self._frozen_modules():
             x = m(x)

@@ -15,7 +15,7 @@ __all__ = ["CNNEncoder"]
 
 
 # its blocks are cheap and its prefix maps large: the frozen-prefix cache is never automatic
-@register_backbone("cnn", depth=5, children="its 5 conv blocks")
+@register_backbone("cnn", depth=5, children="its 5 conv blocks", default=True)
 class CNNEncoder(FreezableEncoder):
     """Small CNN for CPU work: 5 blocks (conv3x3, BN, ReLU), pool, FC ``hidden``, ReLU, FC.
 

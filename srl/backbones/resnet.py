@@ -1,6 +1,6 @@
 """The paper's encoder: torchvision ResNet18 without its ``fc`` layer, then FC ``hidden`` (512), ReLU, FC
 ``state_dim``. ``freeze=X`` freezes the first X children of torchvision's ResNet (conv1, bn1, relu, maxpool,
-layer1, layer2, layer3, layer4). The ImageNet weights are read by :mod:`srl.pretrained`. Plain PyTorch.
+layer1, layer2, layer3, layer4). The ImageNet weights are read by :mod:`srl.backbones.imagenet_weights`. Plain PyTorch.
 """
 
 from __future__ import annotations
@@ -17,9 +17,10 @@ from srl.backbones.base import (
     freeze_modules,
     load_checked,
     mlp_head,
+    parse_pretrained,
 )
+from srl.backbones.imagenet_weights import load_resnet18_state_dict, resnet18_imagenet_state_dict
 from srl.backbones.registry import register_backbone
-from srl.pretrained import load_resnet18_state_dict, resnet18_imagenet_state_dict
 
 __all__ = ["RESNET_CHILDREN", "ResNetEncoder"]
 
@@ -55,7 +56,7 @@ class ResNetEncoder(FreezableEncoder):
         hidden: int = 512,
     ) -> None:
         super().__init__()
-        from torchvision.models import resnet18
+        from torchvision.models import resnet18  # lazy: torchvision (a slow import), only when a ResNet18 is built
 
         self.state_dim = check_state_dim(state_dim)
         self.freeze = check_freeze(
@@ -64,14 +65,11 @@ class ResNetEncoder(FreezableEncoder):
         backbone = resnet18(weights=None)
         backbone.fc = nn.Identity()
         self.backbone = backbone
-        self.pretrained = pretrained if isinstance(pretrained, bool) else str(pretrained)
+        self.pretrained = pretrained = parse_pretrained(pretrained)
         if pretrained is True:
             self._load_backbone(resnet18_imagenet_state_dict(), "torchvision ResNet18_Weights.IMAGENET1K_V1")
-        elif pretrained is not False and pretrained is not None:
-            if isinstance(pretrained, str) and pretrained.strip().lower() in ("", "false", "none", "null"):
-                self.pretrained = False
-            else:
-                self._load_backbone(load_resnet18_state_dict(pretrained), repr(str(pretrained)))
+        elif pretrained is not False:
+            self._load_backbone(load_resnet18_state_dict(pretrained), repr(str(pretrained)))
         self.head = mlp_head(512, hidden, self.state_dim)
         freeze_modules(self._frozen_modules())
         self.train(self.training)

@@ -1,15 +1,15 @@
 """The denoising-autoencoder baseline (``method=autoencoder``): the same encoder to ``state_dim``, a
-5-deconvolution decoder (:mod:`srl.autoencoder`), Gaussian input noise, reconstruction MSE of the clean image."""
+5-deconvolution decoder (:mod:`srl.priors.decoder`), Gaussian input noise, reconstruction MSE of the clean image."""
 
 from __future__ import annotations
 
 import torch
 import torch.nn.functional as F
 
-from srl.autoencoder import ConvDecoder, DenoisingAutoencoder
-from srl.baselines import pixel_weights
 from srl.methods.encoder import EncoderModule
+from srl.methods.fixed import pixel_weights
 from srl.methods.registry import Method, register_method
+from srl.priors.decoder import ConvDecoder, DenoisingAutoencoder
 
 __all__ = ["AutoencoderModule"]
 
@@ -25,7 +25,7 @@ class AutoencoderModule(EncoderModule):
         self.save_hyperparameters()
         self.dae = DenoisingAutoencoder(self.encoder, ConvDecoder(self.hparams.state_dim, self.hparams.image_size),
                                         noise_std)
-        # pixel_weighting: per-pixel weights of the error (srl.baselines.pixel_weights, set by the builder
+        # pixel_weighting: per-pixel weights of the error (srl.methods.fixed.pixel_weights, set by the builder
         # from the training frames; saved in the checkpoint); None: the plain MSE
         size = int(self.hparams.image_size)
         self.register_buffer("pixel_weight", torch.ones(3, size, size) if pixel_weighting else None)
@@ -44,7 +44,7 @@ class AutoencoderModule(EncoderModule):
         return loss
 
 
-def _build(cfg, dm, encoder: dict) -> AutoencoderModule:
+def _build(cfg, dm, encoder: dict, settings=None) -> AutoencoderModule:
     weighting = bool(cfg.method.get("pixel_weighting", False))
     module = AutoencoderModule(noise_std=float(cfg.method.noise_std), pixel_weighting=weighting, **encoder)
     if weighting:  # from the training frames only

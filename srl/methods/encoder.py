@@ -7,9 +7,10 @@ from __future__ import annotations
 import lightning as L
 import numpy as np
 import torch
+from torch.optim.optimizer import _get_fused_kernels_supported_devices
 
-from srl.backbones import build_encoder, preprocess
-from srl.feature_cache import FrozenPrefixCache, cache_file, decide
+from srl.backbones import build_encoder, default_backbone, preprocess
+from srl.backbones.feature_cache import FrozenPrefixCache, cache_file, decide
 
 __all__ = ["EncoderModule"]
 
@@ -17,7 +18,8 @@ __all__ = ["EncoderModule"]
 class EncoderModule(L.LightningModule):
     """Shared parts: the encoder, input preprocessing, optimiser, state prediction, frozen-prefix cache.
 
-    Frozen-prefix cache (``frozen_cache``: auto | on | off, ``frozen_cache_mb``; ``srl.feature_cache``): at the
+    Frozen-prefix cache (``frozen_cache``: auto | on | off, ``frozen_cache_mb``; ``srl.backbones.feature_cache``): at
+    the
     start of ``fit`` the frozen layers' output is computed once for every frame of the datamodule's dataset; then
     :meth:`encode` called on a batch's ``frames`` (the batch stashed by the ``on_*_batch_start`` hooks, which
     carries the frames' dataset indices in ``frame_ids``/``index``) runs only the trainable rest of the encoder.
@@ -25,19 +27,21 @@ class EncoderModule(L.LightningModule):
     DAE's noisy input) prepares it itself and calls the encoder directly, so only its clean-frame encodes (the
     validation states, the final states) read the cache. Kept after ``fit`` so that :meth:`encode_batch` (the final
     states of every frame) reads it too. With ``frozen_cache_dir`` it is stored there under
-    :func:`srl.feature_cache.cache_file` and shared by every job (and ``pretrained_pca``) whose frozen prefix and
+    :func:`srl.backbones.feature_cache.cache_file` and shared by every job (and ``pretrained_pca``) whose frozen prefix
+    and
     frames are the same.
     """
 
     #: the encoder's outputs per state dimension (the VAE's 2: μ and log σ²; its ``encode`` returns μ)
     outputs_per_dim = 1
 
-    def __init__(self, backbone: str = "cnn", state_dim: int = 3, freeze: int = 0, pretrained=False,
+    def __init__(self, backbone: str | None = None, state_dim: int = 3, freeze: int = 0, pretrained=False,
                  hidden: int = 512, normalize: str = "simple", image_size: int = 64, lr: float = 1e-3,
                  lr_decay: float = 0.0, weight_decay: float = 0.0, channels_last: bool = False,
                  encoder_kwargs: dict | None = None, frozen_cache: str = "off", frozen_cache_mb: float = 1024.0,
                  frozen_cache_dir: str | None = None):
         super().__init__()
+        backbone = default_backbone() if backbone is None else backbone  # saved by name in the hyper-parameters
         self.save_hyperparameters()
         self.encoder = build_encoder(backbone, state_dim=state_dim * self.outputs_per_dim, freeze=freeze,
                                      pretrained=pretrained, normalize=normalize, hidden=hidden,
@@ -162,7 +166,6 @@ def adam_kernel(params) -> dict:
     device and dtype, else its default. The same algorithm; its float rounding differs from the per-parameter loop
     by about 1e-7 relative. On one CPU thread it updates EfficientNet-Lite0's 2.6 M-parameter FC head in about
     a fifth of the time (docs/benchmarks.md section 1)."""
-    from torch.optim.optimizer import _get_fused_kernels_supported_devices
 
     try:
         devices = set(_get_fused_kernels_supported_devices())

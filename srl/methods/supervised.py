@@ -27,8 +27,9 @@ class SupervisedModule(EncoderModule):
         return loss
 
 
-def _build(cfg, dm, encoder: dict) -> SupervisedModule:
+def _build(cfg, dm, encoder: dict, settings=None) -> SupervisedModule:
     return SupervisedModule(gt_mean=dm.gt_mean.tolist(), gt_std=dm.gt_std.tolist(), **encoder)
 
 
-register_method(Method("supervised", data="frames", trains=True, build=_build, module=SupervisedModule))
+register_method(Method("supervised", data="frames", trains=True, build=_build, module=SupervisedModule,
+                       uses_labels=True))

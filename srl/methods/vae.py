@@ -1,16 +1,16 @@
 """The variational autoencoder (``method=vae``; β-VAE with ``method.beta`` > 1): the encoder gives μ and log σ² of a
 diagonal Gaussian over the state, a state drawn from it is decoded by the autoencoder's decoder (5 transposed
-convolutions, :mod:`srl.autoencoder`), and the loss is the reconstruction error + β·KL to N(0, I)
-(:func:`srl.model_losses.vae_loss`). The state (every metric, the RL observation) is μ."""
+convolutions, :mod:`srl.priors.decoder`), and the loss is the reconstruction error + β·KL to N(0, I)
+(:func:`srl.priors.model_losses.vae_loss`). The state (every metric, the RL observation) is μ."""
 
 from __future__ import annotations
 
 import torch
 
-from srl.autoencoder import ConvDecoder
 from srl.methods.encoder import EncoderModule
 from srl.methods.registry import Method, register_method
-from srl.model_losses import vae_loss
+from srl.priors.decoder import ConvDecoder
+from srl.priors.model_losses import vae_loss
 
 __all__ = ["VAEModule"]
 
@@ -46,7 +46,7 @@ class VAEModule(EncoderModule):
         return loss
 
 
-def _build(cfg, dm, encoder: dict) -> VAEModule:
+def _build(cfg, dm, encoder: dict, settings=None) -> VAEModule:
     return VAEModule(beta=float(cfg.method.get("beta", 1.0)), **encoder)
 
 

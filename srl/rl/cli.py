@@ -10,20 +10,20 @@ import sys
 from pathlib import Path
 
 import hydra
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from sim.hydra_cli import check_overrides
 from srl.rl.job import RLConfigError, run
 
-# absolute, so that the console script finds the configs from any working directory (srl.build.CONF_DIR, without
+# absolute, so that the console script finds the configs from any working directory (srl.run.build.CONF_DIR, without
 # importing Lightning: a refused config answers at once)
 CONF_DIR = str(Path(__file__).resolve().parents[2] / "conf")
 
 
 @hydra.main(config_path=CONF_DIR, config_name="rl", version_base="1.3")
 def _main(cfg: DictConfig) -> float:
-    from hydra.core.hydra_config import HydraConfig
-    from hydra.types import RunMode
 
     try:
         out = run(cfg)

@@ -19,10 +19,19 @@ import json
 import time
 from pathlib import Path
 
+import torch
 from omegaconf import DictConfig, OmegaConf
+from stable_baselines3 import PPO
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.utils import set_random_seed
+from stable_baselines3.common.vec_env import VecNormalize
 
-from srl.rl.envs import ENCODE, OBS_TYPES, make_vec_env
-from srl.rl.evaluation import evaluate_policy
+from srl.errors import CheckpointError
+from srl.rl.encoders import run_info
+from srl.rl.envs import ENCODE, make_vec_env
+from srl.rl.observations import OBSERVATIONS
+from srl.rl.rollouts import evaluate_policy
+from srl.rl.sb3_callbacks import EvalCurve, ProgressBar
 
 
 class RLConfigError(ValueError):
@@ -31,11 +40,10 @@ class RLConfigError(ValueError):
 
 def build_spec(cfg: DictConfig) -> tuple[dict, dict | None]:
     """The env spec of :mod:`srl.rl.envs` from the config, and the run folder's info (obs=learned)."""
-    from srl.rl.encoders import RunError, run_info
-
     obs = str(cfg.obs.name)
-    if obs not in OBS_TYPES:
-        raise RLConfigError(f"obs: unknown observation {obs!r}; expected one of {', '.join(OBS_TYPES)}")
+    if obs not in OBSERVATIONS:
+        raise RLConfigError(f"obs: unknown observation {obs!r}; expected one of {', '.join(OBSERVATIONS)}")
+    kind = OBSERVATIONS[obs]
     if int(cfg.total_steps) < 1:
         raise RLConfigError(f"total_steps: must be >= 1, got {cfg.total_steps}")
     if int(cfg.n_envs) < 1:
@@ -46,23 +54,23 @@ def build_spec(cfg: DictConfig) -> tuple[dict, dict | None]:
             "success": str(cfg.env.success), "obs": obs, "state_dim": int(cfg.env.state_dim),
             "threads": int(cfg.env_threads)}
     info = None
-    if obs == "learned":
+    if kind.reads_run:
         if not cfg.run:
             raise RLConfigError("run: obs=learned needs run=<srl-train run folder>")
         path = Path(str(cfg.run)).expanduser().resolve()
         try:
             info = run_info(path)
-        except RunError as exc:
-            raise RLConfigError(str(exc)) from None
+        except CheckpointError as exc:  # the run folder's one-line error, under the key that named it
+            raise RLConfigError(f"run={exc}") from None
         if info["scene"] != spec["scene"]:
             raise RLConfigError(f"run={path}: its encoder was trained on scene {info['scene']!r}, "
                                 f"env={cfg.env.name} is scene {spec['scene']!r}")
         spec.update(run=str(path), image_size=info["image_size"])  # the encoder's input size
     elif cfg.run:
-        raise RLConfigError(f"run: only obs=learned reads a run folder (obs={obs})")
-    if obs == "random":
-        spec["random"] = {"backbone": str(cfg.obs.backbone), "state_dim": int(cfg.obs.state_dim or cfg.env.state_dim),
-                          "seed": int(cfg.obs.encoder_seed if cfg.obs.encoder_seed is not None else cfg.seed)}
+        readers = ", ".join(f"obs={n}" for n, k in OBSERVATIONS.items() if k.reads_run)
+        raise RLConfigError(f"run: only {readers} reads a run folder (obs={obs})")
+    if kind.from_config is not None:
+        spec.update(kind.from_config(cfg, spec))
     return spec, info
 
 
@@ -76,7 +84,7 @@ def column_name(cfg: DictConfig, info: dict | None) -> str:
         return str(cfg.column)
     if info is None:
         return str(cfg.obs.name)
-    if info["method"] == "priors":
+    if info["priors"] is not None:  # a method that reads priors.*: named by its prior set
         return PRIORS_COLUMN.get(info["priors"], f"priors_{info['priors']}")
     return info["method"]
 
@@ -88,13 +96,7 @@ def run(cfg: DictConfig) -> dict:
     venv = None
     try:
         spec, info = build_spec(cfg)
-        import torch
-        from stable_baselines3 import PPO
-        from stable_baselines3.common.logger import configure
-        from stable_baselines3.common.utils import set_random_seed
-        from stable_baselines3.common.vec_env import VecNormalize
 
-        from srl.rl.callbacks import EvalCurve, ProgressBar
 
         run_dir.mkdir(parents=True, exist_ok=True)
         torch.set_num_threads(int(cfg.threads))
@@ -102,7 +104,7 @@ def run(cfg: DictConfig) -> dict:
         venv = make_vec_env(spec, int(cfg.n_envs), seed=1000 * int(cfg.seed), kind=str(cfg.vec_env),
                             encode=str(cfg.encode))
         normalize = None
-        if bool(cfg.normalize_obs) and spec["obs"] != "pixels":
+        if bool(cfg.normalize_obs) and OBSERVATIONS[spec["obs"]].vector:
             venv = normalize = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0)
         ppo = OmegaConf.to_container(cfg.ppo, resolve=True)
         model = PPO(str(cfg.obs.policy), venv, seed=int(cfg.seed), verbose=0, device="cpu", **ppo)
@@ -132,7 +134,7 @@ def run(cfg: DictConfig) -> dict:
                "env": {"name": str(cfg.env.name), **{k: v for k, v in spec.items() if k not in ("obs", "random")}},
                "obs": {"name": spec["obs"], "policy": str(cfg.obs.policy), "run": info, "random": spec.get("random")},
                "seed": int(cfg.seed), "n_envs": int(cfg.n_envs), "vec_env": str(cfg.vec_env),
-               "encode": str(cfg.encode) if spec["obs"] in ("learned", "random") else None, "ppo": ppo,
+               "encode": str(cfg.encode) if OBSERVATIONS[spec["obs"]].encoder is not None else None, "ppo": ppo,
                "normalize_obs": normalize is not None, "train_wall_s": round(train_wall, 2),
                "steps_per_s": round(model.num_timesteps / max(train_wall, 1e-9), 1),
                "wall_time_s": round(time.time() - t0, 2)}

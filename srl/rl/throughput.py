@@ -16,6 +16,13 @@ import json
 import time
 
 import numpy as np
+import torch
+
+from sim.scenes import make_env
+from srl.backbones import default_backbone
+from srl.rl.encoders import load_learned, random_encoder
+from srl.rl.envs import make_vec_env
+from srl.rl.observations import EncoderObservation
 
 
 def _rate(env, steps: int, rng) -> float:
@@ -28,15 +35,9 @@ def _rate(env, steps: int, rng) -> float:
 
 
 def measure(scene: str, run: str | None, steps: int, rounds: int, image_size: int = 64, seed: int = 100) -> dict:
-    import torch
-
-    from sim.scenes import make_env
-    from srl.rl.encoders import load_learned, random_encoder
-    from srl.rl.observations import EncoderObservation
-
     torch.set_num_threads(1)
     bare = make_env(scene, image_size=image_size)
-    encoder = load_learned(run) if run else random_encoder("cnn", bare.state_dim, image_size, seed)
+    encoder = load_learned(run) if run else random_encoder(None, bare.state_dim, image_size, seed)
     wrapped = EncoderObservation(make_env(scene, image_size=image_size), encoder)
     rng = np.random.default_rng(seed)
     _rate(bare, 10, rng), _rate(wrapped, 10, rng)  # warm-up
@@ -64,11 +65,6 @@ def measure_vec(scene: str, run: str | None, steps: int, rounds: int, n_envs: in
     """The RL job's own vectorised envs (``SubprocVecEnv``, ``n_envs`` workers, one torch thread each and in
     this process): bare (obs=pixels: render only) against the encoder in each worker (``encode=worker``) and
     in this process, one batch per step (``encode=main``); env steps/s of the whole vector, rounds alternating."""
-    import torch
-
-    from sim.scenes import make_env
-    from srl.rl.envs import make_vec_env
-
     torch.set_num_threads(1)
     scene_env = make_env(scene, image_size=image_size)
     dim = int(scene_env.state_dim)
@@ -78,7 +74,7 @@ def measure_vec(scene: str, run: str | None, steps: int, rounds: int, n_envs: in
     if run:
         spec.update(obs="learned", run=str(run))
     else:
-        spec.update(obs="random", random={"backbone": "cnn", "state_dim": dim, "seed": seed})
+        spec.update(obs="random", random={"backbone": default_backbone(), "state_dim": dim, "seed": seed})
     variants = {"bare": make_vec_env({**spec, "obs": "pixels"}, n_envs, seed),
                 "worker": make_vec_env(spec, n_envs, seed, encode="worker"),
                 "main": make_vec_env(spec, n_envs, seed, encode="main")}

@@ -1,0 +1,287 @@
+"""``viewer.html``: an interactive, self-contained view of a learned state space (issue 21).
+
+One pure function of arrays, :func:`viewer_html` (learned states, ground truth, rewards, episodes, frames ->
+an HTML string), and :func:`write_viewer` (the same, written to a file). No Lightning, Hydra or torch here;
+:mod:`srl.report.evaluation` calls it at the end of every run and in ``srl-evaluate``.
+
+The page (one file, no server, no network: plotly.js is inlined, the frames are embedded as JPEG sprite sheets
+in ``data:`` URIs):
+
+- left, the learned states in 3-D (2-D for ``state_dim`` 2; for ``state_dim`` > 3 the first three principal
+  components of the states, with their share of the variance, or the first three dimensions with
+  ``projection="first"``; for ``state_dim`` 1 the state against the step); right, the ground truth, the same
+  frames in the same order (a linked view: the point under the pointer is marked in both);
+- a colour selector: reward, sequence, step, split (training / validation) or any ground-truth axis;
+- the frame of the point under the pointer, with its sequence, step and reward;
+- a click on a point selects it: it and its ``k`` nearest neighbours *in the learned space* (exact, over the
+  plotted points, self excluded, as :func:`srl.metrics.scores.knn_indices`: the neighbours KNN-MSE averages over) are
+  highlighted and joined to it in both views, and their frames and squared ground-truth distances are listed
+  with their mean, that frame's KNN-MSE term.
+
+Size rules (stated on the page too): at most ``max_points`` points are plotted (beyond that every s-th frame of
+each sequence, s = ceil(N / max_points)); at most ``max_thumbs`` frames are embedded, as ``thumb_size`` px JPEG
+(beyond that every t-th plotted frame of each sequence; a point without its own frame shows the nearest
+embedded frame of its sequence, and the panel says which step that is). plotly.js itself is ~4.8 MB.
+
+Why plotly rather than hand-written WebGL: its ``scatter3d`` already does what the page needs (WebGL
+rendering of ~20k points, rotation/zoom, GPU picking for hover and click, colour bars) and writes a standalone
+file with the library inlined; the custom part is a small script (``post_script``) that links the two views,
+shows the frames and highlights the neighbours.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+import math
+import string
+from pathlib import Path
+
+import numpy as np
+
+from srl.metrics.scores import knn_indices
+
+__all__ = ["viewer_html", "write_viewer", "subsample", "project"]
+
+REWARD_COLORS = {-1.0: "#8c8c8c", 0.0: "#1f77b4", 1.0: "#d62728", 10.0: "#d62728"}  # as srl.report.plots
+OTHER_REWARD = "#2ca02c"
+SEQUENCE_COLORS = ["#1f77b4", "#aec7e8", "#ff7f0e", "#ffbb78", "#2ca02c", "#98df8a", "#d62728", "#ff9896",
+                   "#9467bd", "#c5b0d5", "#8c564b", "#c49c94", "#e377c2", "#f7b6d2", "#7f7f7f", "#c7c7c7",
+                   "#bcbd22", "#dbdb8d", "#17becf", "#9edae5"]  # matplotlib's tab20, as srl.report.plots
+ATLAS_COLS = 64  # thumbnails per sprite-sheet row; a sheet holds ATLAS_COLS² of them
+
+
+def positions_in_sequence(episode: np.ndarray) -> np.ndarray:
+    """The position of every frame within its sequence (0, 1, ... in the order the frames are stored)."""
+    episode = np.asarray(episode)
+    pos = np.empty(len(episode), dtype=np.int64)
+    for e in np.unique(episode):
+        idx = np.flatnonzero(episode == e)
+        pos[idx] = np.arange(len(idx))
+    return pos
+
+
+def subsample(episode: np.ndarray, max_count: int) -> tuple[np.ndarray, int]:
+    """(indices, stride): every ``stride``-th frame of each sequence (its first frame included), with ``stride``
+    = ceil(N / max_count), so that at most about ``max_count`` frames are kept; stride 1 keeps all."""
+    n = len(episode)
+    stride = max(1, math.ceil(n / max(1, int(max_count))))
+    return np.flatnonzero(positions_in_sequence(episode) % stride == 0), stride
+
+
+def project(x: np.ndarray, mode: str = "components") -> tuple[np.ndarray, str, list[str]]:
+    """(coordinates (n, <= 3), what they are, axis names) of states ``x`` (n, d): the states themselves for
+    d <= 3; for d > 3 the first three principal components (``mode="components"``) or dimensions (``"first"``)."""
+    x = np.asarray(x, dtype=np.float64)
+    d = x.shape[1]
+    if d <= 3:
+        return x, f"the {d}-D states themselves", [f"s{i + 1}" for i in range(d)]
+    if mode == "first":
+        return x[:, :3], f"the first 3 of {d} dimensions", ["s1", "s2", "s3"]
+    if mode != "components":
+        raise ValueError(f"projection: expected components or first, got {mode!r}")
+    c = x - x.mean(axis=0)
+    _, sv, vt = np.linalg.svd(c, full_matrices=False)
+    var = sv ** 2
+    share = var[:3] / var.sum() if var.sum() > 0 else np.zeros(3)
+    pct = ", ".join(f"{100 * s:.0f} %" for s in share)
+    return c @ vt[:3].T, f"PCA of the {d}-D states: first 3 components ({pct} of the variance)", ["PC1", "PC2", "PC3"]
+
+
+def ordinal(k: int) -> str:
+    """2 -> "2nd", 11 -> "11th"."""
+    suffix = "th" if 10 <= k % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(k % 10, "th")
+    return f"{k}{suffix}"
+
+
+def _b64(a: np.ndarray, dtype) -> str:
+    return base64.b64encode(np.ascontiguousarray(a, dtype=dtype).tobytes()).decode("ascii")
+
+
+def _thumbnails(frames: np.ndarray, size: int, quality: int) -> list[str]:
+    """JPEG sprite sheets (``data:`` URIs) of ``frames`` (n, H, W, 3) uint8, each resized to ``size`` px, in rows of
+    ``ATLAS_COLS``; one sheet per ATLAS_COLS² frames. One JPEG per sheet, not per frame: a per-frame JPEG header
+    (~600 bytes) would be as large as a small frame's data."""
+    from PIL import Image  # lazy: plotly and PIL (slow imports), only when a viewer page is written
+
+    per = ATLAS_COLS * ATLAS_COLS
+    out = []
+    for start in range(0, len(frames), per):
+        chunk = frames[start:start + per]
+        rows = math.ceil(len(chunk) / ATLAS_COLS)
+        sheet = Image.new("RGB", (min(len(chunk), ATLAS_COLS) * size, rows * size), (255, 255, 255))
+        for j, f in enumerate(chunk):
+            img = Image.fromarray(np.ascontiguousarray(f, dtype=np.uint8))
+            if img.size != (size, size):
+                img = img.resize((size, size), Image.Resampling.BOX)
+            sheet.paste(img, ((j % ATLAS_COLS) * size, (j // ATLAS_COLS) * size))
+        buf = io.BytesIO()
+        sheet.save(buf, format="JPEG", quality=quality, optimize=True)
+        out.append("data:image/jpeg;base64," + base64.b64encode(buf.getvalue()).decode("ascii"))
+    return out
+
+
+def _view_coords(x: np.ndarray, step: np.ndarray, mode: str) -> tuple[np.ndarray, str, list[str]]:
+    coords, what, axes = project(x, mode)
+    if coords.shape[1] == 1:  # a 1-D state: plotted against the step, which is not part of it
+        coords = np.stack([coords[:, 0], step.astype(np.float64)], axis=1)
+        what, axes = what + " (against the step)", [axes[0], "step"]
+    return coords, what, axes
+
+
+def _figure(learned: np.ndarray, gt: np.ndarray, axes_l: list[str], axes_g: list[str], titles: list[str],
+            colors: list[str]):
+    import plotly.graph_objects as go  # lazy: plotly and PIL (slow imports), only when a viewer page is written
+    from plotly.subplots import make_subplots
+
+    dims = [learned.shape[1], gt.shape[1]]
+    specs = [[{"type": "scene" if d == 3 else "xy"} for d in dims]]
+    fig = make_subplots(rows=1, cols=2, specs=specs, subplot_titles=titles, horizontal_spacing=0.06)
+    for col, (c, axes) in enumerate(((learned, axes_l), (gt, axes_g)), start=1):
+        three = c.shape[1] == 3
+        scatter = go.Scatter3d if three else go.Scattergl
+        xyz = {"x": c[:, 0].astype(np.float32), "y": c[:, 1].astype(np.float32)}
+        if three:
+            xyz["z"] = c[:, 2].astype(np.float32)
+        fig.add_trace(scatter(mode="markers", hoverinfo="none", showlegend=False, **xyz,
+                              marker={"size": 2.5 if three else 4, "color": colors}), row=1, col=col)
+        if three:
+            fig.update_scenes(dict(xaxis_title=axes[0], yaxis_title=axes[1], zaxis_title=axes[2], aspectmode="data",
+                                   camera={"eye": {"x": 1.45, "y": 1.45, "z": 0.9}}), row=1, col=col)
+        else:
+            fig.update_xaxes(title_text=axes[0], row=1, col=col)
+            fig.update_yaxes(title_text=axes[1], row=1, col=col, scaleanchor=None)
+    # auxiliary traces, per view: 2/3 lines query -> neighbours, 4/5 query + neighbours, 6/7 point under the pointer
+    for kind in ("lines", "picked", "hover"):
+        for col, c in enumerate((learned, gt), start=1):
+            three = c.shape[1] == 3
+            scatter = go.Scatter3d if three else go.Scatter
+            empty = {"x": [], "y": [], **({"z": []} if three else {})}
+            if kind == "lines":
+                kw = {"mode": "lines", "line": {"color": "#000000", "width": 4 if three else 1.5}}
+            elif kind == "picked":
+                kw = {"mode": "markers", "marker": {"size": 9 if three else 10, "color": "#ffd400",
+                                                    "line": {"color": "#000000", "width": 1}}}
+            else:
+                kw = {"mode": "markers", "marker": {"size": 8 if three else 12, "color": "#ff00ff", "opacity": 0.8}}
+            fig.add_trace(scatter(hoverinfo="skip", showlegend=False, **empty, **kw), row=1, col=col)
+    fig.update_layout(template="plotly_white", margin={"l": 10, "r": 10, "t": 40, "b": 10}, uirevision="keep",
+                      hovermode="closest", dragmode="orbit" if 3 in dims else "zoom")
+    return fig
+
+
+def viewer_html(states, ground_truth, reward, episode, frames, *, step=None, val_mask=None, k: int = 5,
+                title: str = "", gt_names=None, projection: str = "components", max_points: int = 20000,
+                max_thumbs: int = 6000, thumb_size: int = 64, jpeg_quality: int = 80, info: dict | None = None) -> str:
+    """The page (module docstring) as one HTML string.
+
+    ``states`` (N, d) learned states, ``ground_truth`` (N, D), ``reward`` (N,), ``episode`` (N,), ``frames``
+    (N, H, W, 3) uint8 (a memory map is fine: only the embedded frames are read); ``step`` (N,) the step within
+    the sequence (default: the position in it); ``val_mask`` (N,) bool, the validation frames; ``k``: the
+    neighbours highlighted (as the KNN-MSE's k); ``gt_names``: the ground-truth axes' names. ``info``, when
+    given, is filled with what was embedded (counts, strides, projection)."""
+    states = np.asarray(states, dtype=np.float64)
+    gt = np.asarray(ground_truth, dtype=np.float64)
+    if gt.ndim == 1:
+        gt = gt[:, None]
+    states = states[:, None] if states.ndim == 1 else states
+    reward = np.asarray(reward, dtype=np.float64).reshape(-1)
+    episode = np.asarray(episode).reshape(-1)
+    n = len(states)
+    if not (len(gt) == len(reward) == len(episode) == len(frames) == n):
+        raise ValueError("states, ground truth, reward, episode and frames must have one row per frame: "
+                         f"{len(states)}, {len(gt)}, {len(reward)}, {len(episode)}, {len(frames)}")
+    if n < 2:
+        raise ValueError(f"need at least 2 frames, got {n}")
+    step = positions_in_sequence(episode) if step is None else np.asarray(step).reshape(-1)
+    gt_names = list(gt_names) if gt_names is not None else [f"gt{i + 1}" for i in range(gt.shape[1])]
+
+    keep, stride = subsample(episode, max_points)
+    s, g, r, ep, st = states[keep], gt[keep], reward[keep], episode[keep], step[keep]
+    m = len(keep)
+    kk = max(1, min(int(k), m - 1))
+    nn = knn_indices(s, k=kk)
+    sq = ((g[nn] - g[:, None, :]) ** 2).sum(axis=-1)  # squared ground-truth distance to each neighbour
+    thumb_rows, tstride = subsample(ep, max_thumbs)  # rows of the plotted points that carry their own frame
+    thumb_of = np.empty(m, dtype=np.int64)  # per plotted point, the embedded frame shown for it: its own or
+    pos = positions_in_sequence(ep)           # the nearest embedded one of its sequence (the earlier on a tie)
+    has = np.zeros(m, dtype=bool)
+    has[thumb_rows] = True
+    rank = np.cumsum(has) - 1  # rank[row]: the embedded frame of a row that has one
+    for e in np.unique(ep):
+        rows = np.flatnonzero(ep == e)
+        own = rows[has[rows]]
+        j = np.clip(np.searchsorted(pos[own], pos[rows]), 1, max(1, len(own) - 1)) if len(own) > 1 else np.zeros(
+            len(rows), dtype=np.int64)
+        if len(own) > 1:
+            j = np.where(np.abs(pos[own][j] - pos[rows]) < np.abs(pos[own][j - 1] - pos[rows]), j, j - 1)
+        thumb_of[rows] = rank[own[j]]
+    thumb_frames = np.asarray(frames[keep[thumb_rows]])
+    sheets = _thumbnails(thumb_frames, thumb_size, jpeg_quality)
+
+    learned, what_l, axes_l = _view_coords(s, st, projection)
+    gview, what_g, axes_g = _view_coords(g, st, "first")
+    axes_g = [gt_names[i] if a.startswith("s") and a[1:].isdigit() else a
+              for i, a in enumerate(axes_g)] if gt.shape[1] <= 3 else axes_g
+    titles = [f"learned states ({what_l.replace('the ', '', 1)})", "ground truth"]
+    colors = [REWARD_COLORS.get(float(v), OTHER_REWARD) for v in r]  # the page's first colouring: by reward
+    fig = _figure(learned, gview, axes_l, axes_g, titles, colors)
+
+    rules = []
+    if stride > 1:
+        rules.append(f"{m} of {n} frames plotted: every {ordinal(stride)} frame of each sequence "
+                     f"(at most ~{max_points})")
+    else:
+        rules.append(f"all {n} frames plotted")
+    if tstride > 1:
+        rules.append(f"{len(thumb_rows)} frames embedded ({thumb_size} px JPEG): every {ordinal(tstride)} plotted "
+                     "frame of each sequence; other points show the nearest embedded frame of their sequence")
+    else:
+        rules.append(f"every plotted frame embedded ({thumb_size} px JPEG)")
+    data = {
+        "n": int(m), "n_total": int(n), "k": int(kk), "d": int(states.shape[1]), "D": int(gt.shape[1]),
+        "three": [learned.shape[1] == 3, gview.shape[1] == 3],
+        "learned": _b64(learned, np.float32), "gview": _b64(gview, np.float32),
+        "gt": _b64(g, np.float32), "gt_names": gt_names,
+        "episode": _b64(ep, np.int32), "step": _b64(st, np.int32), "reward": _b64(r, np.float32),
+        "index": _b64(keep, np.int32), "val": None if val_mask is None else _b64(np.asarray(val_mask)[keep], np.uint8),
+        "nn": _b64(nn, np.int32), "sq": _b64(sq, np.float32), "knn_mse": float(sq.mean()),
+        "thumb_of": _b64(thumb_of, np.int32), "thumb_index": _b64(keep[thumb_rows], np.int32),
+        "thumb_step": _b64(st[thumb_rows], np.int32), "thumb_size": int(thumb_size), "atlas_cols": ATLAS_COLS,
+        "n_sheets": len(sheets),
+        "reward_colors": {f"{key:g}": c for key, c in REWARD_COLORS.items()}, "other_reward": OTHER_REWARD,
+        "sequence_colors": SEQUENCE_COLORS,
+    }
+    if info is not None:
+        info.update({"frames": n, "plotted": m, "point_stride": stride, "embedded_frames": len(thumb_rows),
+                     "thumb_stride": tstride, "k": kk, "projection": what_l, "sheets": len(sheets)})
+    from plotly.offline import get_plotlyjs  # lazy: plotly and PIL (slow imports), only when a viewer page is written
+
+    fig_html = fig.to_html(full_html=False, include_plotlyjs=False, post_script=_SCRIPT.read_text(encoding="utf-8"),
+                           div_id="viewer-plot",
+                           default_height="100%", default_width="100%",
+                           config={"displaylogo": False, "responsive": True})
+    head_title = html.escape(f"{title} - state-space viewer" if title else "state-space viewer")
+    sheets_html = "".join(f'<img id="viewer-sheet-{i}" class="sheet" alt="" src="{u}">' for i, u in enumerate(sheets))
+    return string.Template(_PAGE.read_text(encoding="utf-8")).substitute(
+        title=head_title, heading=html.escape(title or "state-space viewer"),
+        summary=html.escape(f"learned: {what_l}; ground truth: {', '.join(gt_names)}; "
+                            f"click a point: its k = {kk} nearest neighbours in learned space (KNN-MSE's k); "
+                            + "; ".join(rules) + "."),
+        data=json.dumps(data).replace("</", "<\\/"), figure=fig_html, sheets=sheets_html,
+        plotlyjs=get_plotlyjs().replace("</script", "<\\/script"))
+
+
+def write_viewer(path, *args, **kwargs) -> Path:
+    """:func:`viewer_html` written to ``path`` (its folder created); returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(viewer_html(*args, **kwargs), encoding="utf-8")
+    return path
+
+
+_HERE = Path(__file__).resolve().parent
+_PAGE = _HERE / "viewer_page.html"  # the page (string.Template: $title, $summary, $figure, ...)
+_SCRIPT = _HERE / "viewer.js"  # the linking script, plotly's post_script

@@ -1,0 +1,97 @@
+"""The entry points ``srl-train`` (compose the config with Hydra and run one training job,
+:func:`srl.run.training.run`) and ``srl-evaluate <run folder | checkpoint>`` (recompute every metric and figure of a
+finished run, :mod:`srl.report.evaluation`, and update its ``metrics.json``). Nothing imports this module. Without
+the console scripts: ``python -m srl.run.cli [overrides]`` is ``srl-train``, ``python -m srl.run.cli evaluate RUN``
+``srl-evaluate RUN``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
+from omegaconf import DictConfig
+
+from sim.hydra_cli import check_overrides
+from srl.errors import exit_user_error, user_error_message
+from srl.report.evaluation import evaluate_module
+from srl.run.build import CONF_DIR, build_datamodule, build_module
+from srl.run.run_folder import load_run, read_run
+from srl.run.training import run
+
+EVALUATE = "srl-evaluate"
+
+
+@hydra.main(config_path=CONF_DIR, config_name="train", version_base="1.3")
+def _train(cfg: DictConfig) -> float:
+    warnings.filterwarnings("ignore", message=".*LeafSpec.*")
+    warnings.filterwarnings("ignore", message=".*log_every_n_steps.*")
+
+    try:
+        metrics = run(cfg)
+    except Exception as exc:  # a user error (srl.errors): one line, exit 2; a bug keeps its traceback
+        message = user_error_message(exc)
+        if message is None or HydraConfig.get().mode == RunMode.MULTIRUN:
+            raise
+        exit_user_error("srl-train", message)
+    return float(metrics["val"]["knn_mse"]) if "val" in metrics else float("nan")  # DDP rank > 0: nothing
+
+
+def train_main():
+    """``srl-train``: a config Hydra cannot compose is one line (sim.hydra_cli), then Hydra's main."""
+    check_overrides("srl-train", CONF_DIR, "train")
+    return _train()
+
+
+def evaluate_main(argv=None) -> int:
+    """``srl-evaluate``."""
+    p = argparse.ArgumentParser(prog=EVALUATE, description="Evaluate a trained representation: all "
+                                "metrics on all frames and on the validation episodes, figures, metrics.json.")
+    p.add_argument("target", help="run folder (outputs/train/...) or a .ckpt inside one")
+    p.add_argument("--k", type=int, default=None, help="k of the KNN-MSE (default: the run's knn_k)")
+    p.add_argument("--no-nieqa", action="store_true", help="skip NIEQA")
+    p.add_argument("--no-viewer", action="store_true", help="do not write viewer.html (the interactive viewer)")
+    p.add_argument("--out", default=None, help="output folder (default: the run folder)")
+    args = p.parse_args(argv)
+    try:
+        return evaluate(args)
+    except Exception as exc:  # a user error (srl.errors): one line, exit 2; a bug keeps its traceback
+        message = user_error_message(exc)
+        if message is None:
+            raise
+        exit_user_error(EVALUATE, message)
+
+
+def evaluate(args) -> int:
+    folder = read_run(args.target)
+    cfg, run_dir, module = load_run(args.target)
+    spec = folder.method
+    if module is None and spec.module is not None and not spec.trains and not spec.refit:
+        exit_user_error(EVALUATE, f"{run_dir}: {spec.name} runs keep no checkpoint; rerun srl-train method={spec.name}")
+    base = dict(folder.metrics)
+    dm = build_datamodule(cfg, folder.dataset_dir)
+    dm.setup("fit")
+    if module is None and spec.refit:  # no checkpoint: refit (deterministic) on the training frames
+        module = build_module(cfg, dm)
+    out = Path(args.out) if args.out else run_dir
+    out.mkdir(parents=True, exist_ok=True)
+    metrics = evaluate_module(module, dm, out, k=args.k or int(cfg.knn_k), nieqa=not args.no_nieqa,
+                              viewer=not args.no_viewer)
+    base.update(metrics)
+    (out / "metrics.json").write_text(json.dumps(base, indent=2, default=float))
+    v = metrics["val"]
+    nieqa = "; ".join(f"NIEQA {key[6:]} " + (f"{v[key]:.3f}" if v[key] is not None else
+                                              f"not computable ({v['not_computable'][key]})")
+                      for key in ("nieqa_local", "nieqa_global") if key in v)
+    print(f"val KNN-MSE {v['knn_mse']:.4g} (floor {v['knn_mse_floor']:.4g}, ratio {v['knn_mse_ratio']:.2f})"
+          f"{'; ' + nieqa if nieqa else ''}; written {out / 'metrics.json'}")
+    return 0
+
+
+if __name__ == "__main__":  # python -m srl.run.cli [overrides]: srl-train; python -m srl.run.cli evaluate ...
+    sys.exit(evaluate_main(sys.argv[2:]) if sys.argv[1:2] == ["evaluate"] else train_main())
