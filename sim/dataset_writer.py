@@ -25,6 +25,7 @@ from sim.format import (
     WRITER_META_KEYS,
     DatasetError,
     file_sha256,
+    jsonable,
     package_version,
     update_with_array,
 )
@@ -154,7 +155,7 @@ class DatasetWriter:
         if full.get("action_table") is not None:
             full["action_table"] = np.asarray(full["action_table"], dtype=np.float64).tolist()
         with open(self.tmp / META_FILE, "w") as f:
-            json.dump(_jsonable(full), f, indent=2)
+            json.dump(jsonable(full), f, indent=2)
             f.write("\n")
         if before_commit is not None:
             before_commit(self.tmp)
@@ -195,15 +196,3 @@ def write_dataset(path: str | os.PathLike, frames: np.ndarray, arrays: dict[str,
         return w.commit(meta)
 
 
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, Path):
-        return str(x)
-    return x

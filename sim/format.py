@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+from pathlib import Path
 
 import numpy as np
 
@@ -47,6 +48,22 @@ AUTO_VERIFY_MAX_BYTES = 256 * 2**20
 # Images that srl-train can learn from: its encoders and decoder halve the image five times. srl-generate
 # refuses other sizes (sim.record.generate_from_config) and srl.run.config.check_config applies the same rule.
 IMAGE_SIZE_MULTIPLE = 32
+
+
+def jsonable(x):
+    """``x`` with numpy values and paths made plain JSON values (recursively); what ``dataset.json`` and a run's
+    ``metrics.json`` are written from."""
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, Path):
+        return str(x)
+    return x
 
 
 def image_size_problem(size: int) -> str | None:

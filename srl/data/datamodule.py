@@ -36,7 +36,9 @@ class ReferencePoint:
 
 def resolve_reference(meta: dict, name: str, mode: str, train_states: np.ndarray, seed: int,
                       tolerance=None) -> ReferencePoint:
-    """The reference point of the fifth prior: a named point of the dataset (ad hoc) or a random state."""
+    """The reference point of the fifth prior: a named point of the dataset (``mode`` ad hoc) or a random training
+    state (``mode`` random); ``mode`` is checked once with the rest of the priors config
+    (:class:`srl.priors.PriorSettings`)."""
     points = meta.get("reference_points") or {}
     if mode == "random":
         default_tol = next(iter(points.values()))["tolerance"] if points else [0.05] * train_states.shape[1]
@@ -44,8 +46,6 @@ def resolve_reference(meta: dict, name: str, mode: str, train_states: np.ndarray
         point = train_states[rng.integers(len(train_states))]
         tol = np.asarray(tolerance if tolerance is not None else default_tol, dtype=np.float32)
         return ReferencePoint("random", point.astype(np.float32), tol)
-    if mode != "adhoc":
-        raise ValueError(f"priors.reference.mode: expected 'adhoc' or 'random', got {mode!r}")
     if name not in points:
         raise ValueError(f"dataset.reference: {name!r} is not a reference point of this dataset "
                          f"(known: {', '.join(points) or 'none'})")

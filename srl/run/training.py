@@ -12,11 +12,11 @@ import time
 from pathlib import Path
 
 import lightning as L
-import numpy as np
 import torch
 from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import DictConfig, OmegaConf
 
+from sim.format import jsonable
 from srl.errors import CheckpointError, check_checkpoint
 from srl.methods import METHODS
 from srl.report.evaluation import evaluate_module
@@ -104,7 +104,7 @@ def run(cfg: DictConfig) -> dict:
                                   figures=bool(cfg.evaluate_at_end), loggers=loggers,
                                   viewer=bool(cfg.callbacks.get("viewer", True)))
         metrics.update({"config": summary, "wall_time_s": round(time.time() - t0, 2), "status": "ok"})
-        (run_dir / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2))
+        (run_dir / "metrics.json").write_text(json.dumps(jsonable(metrics), indent=2))
         print(f"[srl-train] {method}: val KNN-MSE {metrics['val']['knn_mse']:.4g} "
               f"(ground-truth floor {metrics['val']['knn_mse_floor']:.4g}, "
               f"ratio {metrics['val']['knn_mse_ratio']:.2f}); run folder {run_dir}")
@@ -124,15 +124,5 @@ def run(cfg: DictConfig) -> dict:
             wandb.finish()
 
 
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    return x
 
 
