@@ -11,7 +11,7 @@ SEEDS  ?=
 PORT   ?= 6006
 
 .PHONY: install lock run test test-slow lint bench-sim bench bench-metrics bench-models bench-loop bench-cache \
-	bench-growth bench-sweep bench-gpu bench-viewer bench-losses table rl-table smoke dashboard clean
+	bench-growth bench-sweep bench-gpu bench-viewer bench-losses bench-faults table rl-table smoke dashboard clean
 
 install: $(STAMP)
 
@@ -87,6 +87,9 @@ bench-losses: $(STAMP)
 	PYTHONPATH=. $(BIN)/python bench/bench_losses.py --data $(DATA_ROOT)/small_button-64px
 
 # viewer.html: size and load time in headless Chromium at 60 / 5 200 / 18 750 frames (DATA=<dataset folder>: its frames)
+bench-faults: $(STAMP)
+	$(BIN)/python bench/bench_faults.py
+
 bench-viewer: $(STAMP)
 	PYTHONPATH=. $(BIN)/python bench/bench_viewer.py $(if $(DATA),--data $(DATA))
 

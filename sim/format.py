@@ -66,6 +66,13 @@ def jsonable(x):
     return x
 
 
+def data_identity(meta: dict) -> dict:
+    """What a result records of the data it was made on, read from ``dataset.json`` (never re-hashed): the data
+    checksum (frames + arrays) and the scene version; None where the file has none."""
+    return {"data_checksum": (meta.get("checksums") or {}).get("data"),
+            "scene_version": (meta.get("generator") or {}).get("scene_version")}
+
+
 def image_size_problem(size: int) -> str | None:
     """Why ``size`` is not a trainable image size (``must be a multiple of 32 ...``), or None."""
     if size < IMAGE_SIZE_MULTIPLE or size % IMAGE_SIZE_MULTIPLE:

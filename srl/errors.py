@@ -6,6 +6,8 @@ keeps the traceback for everything else (our bugs). The kinds:
 - :class:`srl.run.config.ConfigError`: a bad value in the training config (the message starts with the key);
 - :class:`sim.format.DatasetError`: a dataset folder or file that is missing, stale or corrupt (names the file);
 - :class:`CheckpointError`: a run folder or checkpoint that is missing or cannot be read (names the file);
+- :class:`srl.files.WriteError`, or any OSError of a full disk, a missing permission or a read-only folder: a file
+  that could not be written (names it);
 - pretrained-weight errors of :mod:`srl.backbones` (a weights file that is missing or unreadable, or the ImageNet
   weights that cannot be downloaded offline): their messages start with ``backbone.pretrained``, the key to
   change.
@@ -13,11 +15,10 @@ keeps the traceback for everything else (our bugs). The kinds:
 
 from __future__ import annotations
 
+import errno
 import sys
 from pathlib import Path
 from typing import NoReturn
-
-import torch
 
 from sim.format import DatasetError
 
@@ -30,10 +31,18 @@ class CheckpointError(UserError):
     """A run folder or checkpoint that is missing or cannot be read."""
 
 
+#: the errors of a write that are the machine's, not the program's (no space, permission, read-only, size limit)
+DISK_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EROFS, errno.EFBIG})
+
+
 def user_error_message(exc: BaseException) -> str | None:
-    """The one-line message of a user error, or ``None`` when ``exc`` is a bug (keep its traceback)."""
+    """The one-line message of a user error, or ``None`` when ``exc`` is a bug (keep its traceback). A full disk, a
+    folder without write permission or a read-only one is the user's too, wherever the write was (a log, Hydra's
+    config copy): ``<file>: <reason>``."""
     if isinstance(exc, (UserError, DatasetError)):
         msg = str(exc)
+    elif isinstance(exc, OSError) and exc.errno in DISK_ERRNOS:
+        msg = f"{exc.filename}: {exc.strerror}" if exc.filename else f"{exc.strerror or exc}"
     elif isinstance(exc, (RuntimeError, OSError, ValueError)) and str(exc).startswith("backbone.pretrained"):
         msg = str(exc)
     else:
@@ -48,6 +57,8 @@ def exit_user_error(prog: str, message: str) -> NoReturn:
 
 def check_checkpoint(path: str | Path) -> None:
     """Raise :class:`CheckpointError` naming ``path`` when it is missing or not a readable Lightning checkpoint."""
+
+    import torch  # lazy: the error classes stay light (the sweeps' status imports srl.files, which imports them)
 
     path = Path(path)
     if not path.is_file():

@@ -31,6 +31,7 @@ import sys
 from datetime import datetime
 from pathlib import Path
 
+from srl.files import atomic_target, write_text
 from sweeps import figures
 from sweeps.common import floor_column
 from sweeps.folders import (
@@ -113,9 +114,26 @@ def jobs_from_rows(paths: list[Path]) -> list[dict]:
     return list(jobs.values())
 
 
+def data_summary(jobs) -> dict:
+    """{"checksums": {data checksum: [(column, seed), ...]}, "unknown": [(column, seed), ...], "text": one line} of
+    the jobs' records (``config.data_checksum`` of their metrics.json)."""
+    checksums: dict[str, list] = {}
+    unknown = []
+    for j in jobs:
+        value = ((j.get("metrics") or {}).get("config") or {}).get("data_checksum")
+        (checksums.setdefault(value, []) if value else unknown).append((j["column"], j["seed"]))
+    parts = [f"checksum {c[:12]}… ({len(v)} job{'s' if len(v) > 1 else ''}"
+             + (f": {', '.join(f'{col} s{s}' for col, s in v[:3])}{', ...' if len(v) > 3 else ''})"
+                if len(checksums) > 1 else ")") for c, v in checksums.items()]
+    if unknown:
+        parts.append(f"{len(unknown)} job{'s' if len(unknown) > 1 else ''} with no recorded checksum (unknown: "
+                     "written before results named their data, or restored from a results.csv)")
+    return {"checksums": checksums, "unknown": unknown, "text": "; ".join(parts) or "no ok job"}
+
+
 def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "train"), paper_split: str = "train",
             paper_csv: Path = PAPER_CSV, draw: bool = True, out_dir: str | Path | None = None,
-            rows_files: list | tuple = ()) -> dict:
+            rows_files: list | tuple = (), mixed_data: bool = False) -> dict:
     """Write results.csv and results.md (and, with ``draw``, learning_curves.png and results.png: see
     ``sweeps.figures``) into ``out_dir`` (default: the sweep folder); returns a summary dict.
 
@@ -129,6 +147,10 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
     ``train`` metrics: their train cells are empty.
 
     ``rows_files``: committed results.csv files of earlier pieces whose folders are gone (:func:`jobs_from_rows`).
+
+    Jobs made on different data (their metrics.json's ``config.data_checksum``) are refused in one table
+    (:class:`CollectError`) unless ``mixed_data``; a job whose record has no checksum (written before results named
+    their data, or a ``--rows`` file) counts as unknown, never as different.
     """
     if paper_split not in splits:
         raise ValueError(f"paper_split {paper_split!r} is not one of the splits {splits}")
@@ -193,7 +215,11 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
             for metric, value in (j["metrics"].get(sp) or {}).items():
                 if isinstance(value, (int, float)) and not isinstance(value, bool):
                     rows.append({"column": col, "seed": seed, "split": sp, "metric": metric, "value": value})
-    with open(sweep_dir / "results.csv", "w", newline="") as f:
+    data = data_summary(found[k] for k in expected if k in found and found[k]["status"] == "ok")
+    if len(data["checksums"]) > 1 and not mixed_data:
+        raise CollectError(f"jobs made on different data: {data['text']}; collect the jobs of one dataset (or pass "
+                           "--mixed-data to put them in one table anyway)")
+    with atomic_target(sweep_dir / "results.csv", "the results table") as tmp, open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["column", "seed", "split", "metric", "value"])
         w.writeheader()
         w.writerows(rows)
@@ -240,7 +266,8 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
     md += [f"Sweep folder{'s' if len(sweep_dirs) > 1 else ''} {shown}; started {manifest.get('started', '?')}; "
            "collected "
            f"{datetime.now().isoformat(timespec='seconds')}; {n_ok}/{len(expected)} jobs ok; splits "
-           f"{', '.join(f'`{sp}`' for sp in splits)}; paper values beside the `{paper_split}` split.", ""]
+           f"{', '.join(f'`{sp}`' for sp in splits)}; paper values beside the `{paper_split}` split.", "",
+           f"Data: {data['text']}.", ""]
     for sp in splits:
         md += [f"## {SPLIT_TITLES.get(sp, sp)}" + (" — the paper's values are compared with this split"
                                                      if sp == paper_split and table is not None else ""), ""]
@@ -265,7 +292,7 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
                       "stopped before it)")
         else:
             md.append(f"- {col}, seed {seed}: {j['status']}: {j['error']} (`{j['dir']}`)")
-    (sweep_dir / "results.md").write_text("\n".join(md) + "\n")
+    write_text(sweep_dir / "results.md", "\n".join(md) + "\n", "the results page")
     figs = figures.sweep_figures(
         sweep_dir, rows, jobs, [c["column"] for c in columns], figures.paper_ratios(paper, table, columns),
         title=f"{title}: {manifest.get('dataset', '?')} (profile {manifest.get('profile', '?')})",
@@ -275,7 +302,7 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
             "failed": [{"column": c, "seed": s, "status": j["status"] if j else "missing",
                         "error": j["error"] if j else "no job folder"} for c, s, j in bad],
             "results_md": str(sweep_dir / "results.md"), "results_csv": str(sweep_dir / "results.csv"),
-            "cells": cells}
+            "cells": cells, "data": data}
 
 
 def main(argv=None) -> int:
@@ -294,6 +321,8 @@ def main(argv=None) -> int:
                    help="the committed results.csv of an earlier piece whose folder is gone (repeatable): its "
                    "(column, seed)s count as ok jobs with those values")
     p.add_argument("--strict", action="store_true", help="exit 1 when a job is missing or failed")
+    p.add_argument("--mixed-data", action="store_true", help="collect jobs made on different data (different "
+                   "dataset checksums in their metrics.json) into one table anyway")
     p.add_argument("--quiet", action="store_true", help="do not print results.md")
     p.add_argument("--no-figures", action="store_true", help="do not draw learning_curves.png and results.png")
     args = p.parse_args(argv)
@@ -310,7 +339,8 @@ def main(argv=None) -> int:
         return 2
     try:
         summary = collect(sweep_dirs, splits=splits, paper_split=args.paper_split, paper_csv=Path(args.paper),
-                          draw=not args.no_figures, out_dir=args.out, rows_files=args.rows)
+                          draw=not args.no_figures, out_dir=args.out, rows_files=args.rows,
+                          mixed_data=args.mixed_data)
     except CollectError as e:
         print(f"srl-collect: error: {e}", file=sys.stderr)
         return 2

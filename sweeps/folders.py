@@ -67,6 +67,27 @@ def read_job(job_dir: Path) -> dict:
     return job
 
 
+def dataset_checksum(dataset_dir: str | Path | None) -> str | None:
+    """The data checksum ``dataset.json`` records for the dataset folder (never re-hashed), or None."""
+    try:
+        meta = json.loads((Path(dataset_dir) / "dataset.json").read_text())
+    except (OSError, ValueError, TypeError):
+        return None
+    return (meta.get("checksums") or {}).get("data") if isinstance(meta, dict) else None
+
+
+def record_checksum(job_dir: str | Path, result: str = "metrics.json") -> str | None:
+    """The data checksum a job's record names: an ok metrics.json's ``config.data_checksum``, an interruption
+    record's ``data_checksum``; None for a record written before results named their data (unknown)."""
+    try:
+        record = json.loads((Path(job_dir) / result).read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict):
+        return None
+    return (record.get("config") or {}).get("data_checksum") or record.get("data_checksum")
+
+
 def find_jobs(sweep_dirs: Path | list[Path]) -> list[dict]:
     sweep_dirs = [Path(sweep_dirs)] if isinstance(sweep_dirs, (str, Path)) else [Path(d) for d in sweep_dirs]
     dirs = sorted({p.parent.parent for d in sweep_dirs for p in d.glob("**/.hydra/overrides.yaml")}

@@ -36,8 +36,11 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, open_dict
 
+from sim.dataset_reader import read_meta
+from sim.format import data_identity
 from srl.errors import CheckpointError, check_checkpoint
-from srl.run.build import CONF_DIR
+from srl.files import write_json
+from srl.run.build import CONF_DIR, dataset_dir
 from srl.run.training import run
 from sweeps.folders import LAST_CKPT, write_pid_file
 
@@ -85,6 +88,15 @@ def _claim_gpu(lock_dir: Path, n: int):
         time.sleep(1.0)
 
 
+def _data(cfg) -> dict:
+    """The data identity of the job's dataset (``dataset.json``'s checksum and scene version), for its records:
+    a rerun tells from it that a resumed job would go on with other data. Empty when it cannot be read."""
+    try:
+        return data_identity(read_meta(dataset_dir(cfg)))
+    except Exception:  # noqa: BLE001 (no dataset.json yet, or unreadable: the record says nothing of it)
+        return {}
+
+
 def _record_failure(run_dir: Path, exc: BaseException, t0: float) -> str:
     run_dir.mkdir(parents=True, exist_ok=True)
     tb = traceback.format_exc()
@@ -100,7 +112,7 @@ def _record_failure(run_dir: Path, exc: BaseException, t0: float) -> str:
         record = {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
                   "wall_time_s": round(time.time() - t0, 2)}
     record["traceback_file"] = "error.txt"
-    path.write_text(json.dumps(record, indent=2))
+    write_json(path, record, "the failure record")
     return record["error"]
 
 
@@ -155,9 +167,9 @@ def main(cfg: DictConfig) -> float:
               f"{metrics['val']['knn_mse_ratio']:.3g}, {time.time() - t0:.0f} s)", flush=True)
         return float(metrics["val"]["knn_mse"])
     except JobInterrupted as exc:
-        (home / "metrics.json").write_text(json.dumps({
-            "status": "interrupted", "signal": str(exc), "wall_time_s": round(time.time() - t0, 2),
-            "error": f"interrupted by {exc} (run the sweep's command again to resume it)"}, indent=2))
+        write_json(home / "metrics.json", {
+            "status": "interrupted", "signal": str(exc), "wall_time_s": round(time.time() - t0, 2), **_data(cfg),
+            "error": f"interrupted by {exc} (run the sweep's command again to resume it)"}, "the interruption record")
         print(f"[sweep] job {num + 1}/{total} interrupted by {exc}: {label}", flush=True)
         if pid_file is not None:
             pid_file.unlink(missing_ok=True)

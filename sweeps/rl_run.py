@@ -57,8 +57,10 @@ from pathlib import Path
 
 import yaml
 
+from srl.files import write_json
 from sweeps.common import CONF, ROOT, Stopped, SweepError, raise_stopped, rerun_option, select
 from sweeps.folders import PID_FILE, find_jobs, write_pid_file
+from sweeps.lock import SweepLock
 from sweeps.status import eta_line
 
 OPTIONS = ("seeds", "columns", "total_steps", "reuse", "profile", "jobs", "data_root", "sweep_dir", "rerun",
@@ -212,10 +214,10 @@ def run_job(job: dict, i: int, n: int) -> str:
             _children.pop(proc.pid, None)
             (out / PID_FILE).unlink(missing_ok=True)
     if _stopping.is_set() and rc != 0:
-        (out / "rl.json").write_text(json.dumps({
+        write_json(out / "rl.json", {
             "status": "interrupted", "signal": "SIGTERM", "column": job["column"], "seed": job["seed"],
             "error": "interrupted (restarts from step 0 when the sweep's command is run again)",
-            "wall_time_s": round(time.time() - t0, 2)}, indent=2))
+            "wall_time_s": round(time.time() - t0, 2)}, "the interruption record")
         say(f"job {i}/{n} interrupted: {label}")
         return "stopped"
     lines = (out / "job.log").read_text(errors="replace").strip().splitlines()
@@ -224,7 +226,7 @@ def run_job(job: dict, i: int, n: int) -> str:
     except (OSError, ValueError):
         rl = {"status": "failed", "error": f"srl-rl exited with {rc}: {lines[-1] if lines else 'no output'}",
               "column": job["column"], "seed": job["seed"], "wall_time_s": round(time.time() - t0, 2)}
-        (out / "rl.json").write_text(json.dumps(rl, indent=2))
+        write_json(out / "rl.json", rl, "the failure record")
     if rl.get("status") == "ok" and rc == 0:
         say(f"job {i}/{n} ok: {label}: success rate {rl['success_rate']:.2f}, mean return {rl['mean_return']:.1f} "
             f"({rl['budget']['steps_done']} steps, {rl['steps_per_s']:.0f} steps/s, {time.time() - t0:.0f} s); "
@@ -258,64 +260,68 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
         if missing:
             raise SweepError(f"reuse={opts['reuse']}: no ok srl-train run of "
                              f"{', '.join(f'{c} seed {s}' for c, s in missing)} in that folder")
+    with SweepLock(sweep_dir, "python -m sweeps.run " + shlex.join([str(path), *argv])) as lock:  # one writer
+        note = lock.acquire()
+        if note:
+            say(f"{sweep_dir}: {note}")
+        expected = [{"column": c["column"], "seed": s, "obs": c["obs"], "train": c.get("train"),
+                     "dir": str(sweep_dir / f"{i * len(seeds) + k}_{c['column']}_s{s}")}
+                    for i, c in enumerate(columns) for k, s in enumerate(seeds)]
+        manifest = {"name": d["name"], "kind": "rl", "env": d["env"], "definition": d["path"], "total_steps": total,
+                    "columns": [c["column"] for c in columns], "seeds": seeds, "expected": expected,
+                    "representations": {"folder": str(reps), "reused": bool(opts.get("reuse")),
+                                        "needed": [{"column": c, "seed": s} for c, s in needed]},
+                    "jobs": jobs, "extra": extra, "cwd": os.getcwd(),
+                    "started": datetime.now().isoformat(timespec="seconds")}
+        sweep_dir.mkdir(parents=True, exist_ok=True)
 
-    expected = [{"column": c["column"], "seed": s, "obs": c["obs"], "train": c.get("train"),
-                 "dir": str(sweep_dir / f"{i * len(seeds) + k}_{c['column']}_s{s}")}
-                for i, c in enumerate(columns) for k, s in enumerate(seeds)]
-    manifest = {"name": d["name"], "kind": "rl", "env": d["env"], "definition": d["path"], "total_steps": total,
-                "columns": [c["column"] for c in columns], "seeds": seeds, "expected": expected,
-                "representations": {"folder": str(reps), "reused": bool(opts.get("reuse")),
-                                    "needed": [{"column": c, "seed": s} for c, s in needed]},
-                "jobs": jobs, "extra": extra, "cwd": os.getcwd(),
-                "started": datetime.now().isoformat(timespec="seconds")}
-    sweep_dir.mkdir(parents=True, exist_ok=True)
+        def write():
+            write_json(sweep_dir / "sweep.json", manifest)
 
-    def write():
-        (sweep_dir / "sweep.json").write_text(json.dumps(manifest, indent=2))
-
-    write()
-    say(f"{d['name']} (env {d['env']}): {len(columns)} columns x {len(seeds)} seeds = {len(expected)} srl-rl jobs "
-        f"of {total} steps, {jobs} at a time; folder {sweep_dir}")
-    stage1 = stage1_command(d, reps, needed, opts.get("profile", d["representations"].get("profile", "cpu")),
-                            opts.get("data_root")) if needed else []
-    if needed:
-        say(f"representations ({', '.join(f'{c} s{s}' for c, s in needed)}): "
-            + (f"reused from {reps}" if opts.get("reuse") else
-               f"stage 1 trains them into {reps}: python {shlex.join(stage1[1:])}"))
-        if not opts.get("reuse"):
-            manifest["representations"]["command"] = "python " + shlex.join(stage1[1:])
-            write()
-    order = [c["column"] for c in columns]
-    by_seed = sorted(expected, key=lambda j: (seeds.index(j["seed"]), order.index(j["column"])))
-    if dry:
-        for j in by_seed:
-            run = runs.get((j["train"], j["seed"])) if j["train"] else None
-            shown = f"run=<{j['train']} seed {j['seed']}>" if j["train"] and not run else ""
-            ov = job_overrides(d, next(c for c in columns if c["column"] == j["column"]), j["seed"], total, run, extra)
-            say(f"job {Path(j['dir']).name}: srl-rl {shlex.join(ov)} {shown}".rstrip())
-        return 0
-
-    t0 = time.time()
-    for j in by_seed:  # the rerun check first: a refused rerun does no work
-        col = next(c for c in columns if c["column"] == j["column"])
-        j["overrides"] = job_overrides(d, col, j["seed"], total, None, extra)
-    check_rerun([j for j in by_seed if not j["train"]], rerun)
-    handlers = {s: signal.signal(s, raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
-    _stopping.clear()
-    try:
-        return _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage1, manifest, write,
-                           expected, by_seed, rerun, sweep_dir, t0)
-    except Stopped as e:
-        say(f"{e}: stopping every job (their folders record it; run the same command again to rerun them)")
-        _stop_children()
-        manifest.update(finished=datetime.now().isoformat(timespec="seconds"), stopped=str(e),
-                        wall_time_s=round(time.time() - t0, 1))
         write()
-        say(f"stopped by {e}; {eta_line(sweep_dir)}")
-        return 128 + e.signum
-    finally:
-        for s, h in handlers.items():
-            signal.signal(s, h)
+        say(f"{d['name']} (env {d['env']}): {len(columns)} columns x {len(seeds)} seeds = {len(expected)} srl-rl jobs "
+            f"of {total} steps, {jobs} at a time; folder {sweep_dir}")
+        stage1 = stage1_command(d, reps, needed, opts.get("profile", d["representations"].get("profile", "cpu")),
+                                opts.get("data_root")) if needed else []
+        if needed:
+            say(f"representations ({', '.join(f'{c} s{s}' for c, s in needed)}): "
+                + (f"reused from {reps}" if opts.get("reuse") else
+                   f"stage 1 trains them into {reps}: python {shlex.join(stage1[1:])}"))
+            if not opts.get("reuse"):
+                manifest["representations"]["command"] = "python " + shlex.join(stage1[1:])
+                write()
+        order = [c["column"] for c in columns]
+        by_seed = sorted(expected, key=lambda j: (seeds.index(j["seed"]), order.index(j["column"])))
+        if dry:
+            for j in by_seed:
+                run = runs.get((j["train"], j["seed"])) if j["train"] else None
+                shown = f"run=<{j['train']} seed {j['seed']}>" if j["train"] and not run else ""
+                col = next(c for c in columns if c["column"] == j["column"])
+                ov = job_overrides(d, col, j["seed"], total, run, extra)
+                say(f"job {Path(j['dir']).name}: srl-rl {shlex.join(ov)} {shown}".rstrip())
+            return 0
+
+        t0 = time.time()
+        for j in by_seed:  # the rerun check first: a refused rerun does no work
+            col = next(c for c in columns if c["column"] == j["column"])
+            j["overrides"] = job_overrides(d, col, j["seed"], total, None, extra)
+        check_rerun([j for j in by_seed if not j["train"]], rerun)
+        handlers = {s: signal.signal(s, raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
+        _stopping.clear()
+        try:
+            return _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage1, manifest, write,
+                               expected, by_seed, rerun, sweep_dir, t0)
+        except Stopped as e:
+            say(f"{e}: stopping every job (their folders record it; run the same command again to rerun them)")
+            _stop_children()
+            manifest.update(finished=datetime.now().isoformat(timespec="seconds"), stopped=str(e),
+                            wall_time_s=round(time.time() - t0, 1))
+            write()
+            say(f"stopped by {e}; {eta_line(sweep_dir)}")
+            return 128 + e.signum
+        finally:
+            for s, h in handlers.items():
+                signal.signal(s, h)
 
 
 def _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage1, manifest, write, expected, by_seed,
@@ -343,9 +349,10 @@ def _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage
         j["overrides"] = job_overrides(d, col, j["seed"], total, run, extra)
         if j["train"] and run is None:
             Path(j["dir"]).mkdir(parents=True, exist_ok=True)
-            (Path(j["dir"]) / "rl.json").write_text(json.dumps({
+            write_json(Path(j["dir"]) / "rl.json", {
                 "status": "failed", "column": j["column"], "seed": j["seed"],
-                "error": f"stage 1 gave no ok srl-train run of {j['train']} seed {j['seed']} (see {reps})"}))
+                "error": f"stage 1 gave no ok srl-train run of {j['train']} seed {j['seed']} (see {reps})"},
+                "the failure record")
         else:
             todo.append(j)
     check_rerun([j for j in todo if j["train"]], rerun)  # the learned columns' overrides name their encoder

@@ -56,8 +56,10 @@ from pathlib import Path
 
 import yaml
 
+from srl.files import write_json
 from sweeps.common import CONF, ROOT, SWEEPS, Stopped, SweepError, int_option, raise_stopped, rerun_option, select
-from sweeps.folders import PID_FILE, job_key, job_state, pid_alive, read_pid_file
+from sweeps.folders import PID_FILE, dataset_checksum, job_key, job_state, pid_alive, read_pid_file, record_checksum
+from sweeps.lock import SweepLock
 from sweeps.status import eta_line, status_lines
 
 OPTIONS = ("profile", "seeds", "columns", "jobs", "threads", "gpus", "launcher", "runner", "data_root", "sweep_dir",
@@ -179,7 +181,8 @@ def _clear(job_dir: Path, keep_checkpoints: bool) -> None:
         shutil.rmtree(p) if p.is_dir() else p.unlink()
 
 
-def plan_rerun(sweep_dir: Path, columns: list[dict], seeds: list[int], compose_column, rerun: str) -> dict:
+def plan_rerun(sweep_dir: Path, columns: list[dict], seeds: list[int], compose_column, rerun: str,
+               data_checksum: str | None = None) -> dict:
     """What each (column, seed) does when the sweep folder already holds job folders (a rerun of the command):
 
     - ``skip``: done (an ok metrics.json) with the same config: untouched, its job returns at once;
@@ -188,14 +191,16 @@ def plan_rerun(sweep_dir: Path, columns: list[dict], seeds: list[int], compose_c
     - ``fresh``: not started, failed, interrupted before its first checkpoint, or (``rerun=changed|all``) run with
       another config: trained from scratch (its folder emptied).
 
-    Refused (SweepError): a job whose process still runs; a done or interrupted job whose config changed, unless
-    ``rerun=changed``. ``compose_column(column)`` gives the column's new config (a plain dict, seed 0)."""
+    Refused (SweepError): a job whose process still runs; a done or interrupted job whose config changed, or whose
+    record names other data than ``data_checksum`` (the dataset on disk now), unless ``rerun=changed``. A record that
+    names no data (written before results did) is kept: its entry says ``"data": "unknown"``.
+    ``compose_column(column)`` gives the column's new config (a plain dict, seed 0)."""
     folders: dict = {}
     for ov in sweep_dir.glob("*/.hydra/overrides.yaml"):
         d = ov.parent.parent
         folders.setdefault(job_key(d), []).append(d)
     rank = {"done": 4, "running": 3, "interrupted": 2, "failed": 1}
-    plan, changed, running, composed = {}, [], [], {}
+    plan, changed, other_data, running, composed = {}, [], [], [], {}
     for c in columns:
         col = c["column"]
         for s in seeds:
@@ -222,6 +227,13 @@ def plan_rerun(sweep_dir: Path, columns: list[dict], seeds: list[int], compose_c
             if diff:
                 changed.append(f"{d.name} ({'; '.join(diff[:3])}{'; ...' if len(diff) > 3 else ''})")
                 continue  # fresh (rerun=changed)
+            made_on = record_checksum(d)
+            if made_on is None:
+                entry["data"] = "unknown"
+            elif data_checksum is not None and made_on != data_checksum:
+                other_data.append(f"{d.name} (made on data {made_on[:12]}…, the dataset on disk is "
+                                  f"{data_checksum[:12]}…)")
+                continue  # fresh (rerun=changed)
             if st["state"] == "done":
                 entry["action"] = "skip"
             elif st["checkpoint"]:
@@ -229,6 +241,10 @@ def plan_rerun(sweep_dir: Path, columns: list[dict], seeds: list[int], compose_c
     if running:
         raise SweepError(f"sweep_dir={sweep_dir}: job(s) still running: {', '.join(running)}; another sweep uses "
                          "this folder (stop it first, or wait for it)")
+    if other_data and rerun != "changed":
+        raise SweepError(f"sweep_dir={sweep_dir}: {len(other_data)} job(s) were made on other data than the dataset "
+                         f"on disk: {', '.join(other_data)}; pass rerun=changed to rerun them on it (their results are "
+                         "replaced), or use another sweep_dir")
     if changed and rerun != "changed":
         raise SweepError(f"sweep_dir={sweep_dir}: {len(changed)} job(s) ran with another config: "
                          f"{', '.join(changed)}; pass rerun=changed to rerun them with the new one (their results are "
@@ -390,148 +406,164 @@ def sweep(argv: list[str] | None = None) -> int:
     sweep_name = f"{d['name']}-{profile}"
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
     sweep_dir = Path(opts.get("sweep_dir") or ROOT / "multirun" / f"{sweep_name}-{stamp}").resolve()
+    dry = opts.get("dry_run", "false").lower() in ("1", "true", "yes")
+    with SweepLock(sweep_dir, "python -m sweeps.run " + shlex.join(argv)) as lock:  # one writer per folder
+        note = lock.acquire()
+        if note:
+            print(f"[sweep] {sweep_dir}: {note}", flush=True)
 
-    common = [f"dataset={d['dataset']}", *d["profiles"][profile], *d.get("overrides", []), *extra]
-    if data_root:
-        common.append(f"data_root={data_root}")
-    # hydra.launcher.* and the like are the multirun's overrides, not the job config's
-    job_overrides = [o for o in common if not o.lstrip("+~").startswith("hydra")]
-    cfg = compose_job_config([*job_overrides, f"experiment=cols/{columns[0]['column']}", f"seed={seeds[0]}"])
+        common = [f"dataset={d['dataset']}", *d["profiles"][profile], *d.get("overrides", []), *extra]
+        if data_root:
+            common.append(f"data_root={data_root}")
+        # hydra.launcher.* and the like are the multirun's overrides, not the job config's
+        job_overrides = [o for o in common if not o.lstrip("+~").startswith("hydra")]
+        cfg = compose_job_config([*job_overrides, f"experiment=cols/{columns[0]['column']}", f"seed={seeds[0]}"])
+        data_dir = Path(str(cfg.dataset.dir)).resolve()
 
-    threads = asked_threads or (max(1, cores // jobs) if launcher != "slurm" else None)
-    cmd = [sys.executable, "-m", "sweeps.job" if runner == "job" else "srl.run.cli", "-m",
-           "experiment=" + ",".join(f"cols/{c['column']}" for c in columns),
-           "seed=" + ",".join(map(str, seeds)), *common, f"sweep_name={sweep_name}",
-           f"hydra.sweep.dir={sweep_dir}", f"hydra.sweep.subdir={SUBDIR}", "hydra.job.name=train"]
-    if launcher == "joblib":
-        cmd += ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={jobs}"]
-    elif launcher in ("slurm", "local"):
-        cmd += [f"hydra/launcher={launcher}"]
-    if threads:
-        cmd.append(f"threads={threads}")
-    shown = ("srl-train " if runner == "srl-train" else "python -m sweeps.job ") + shlex.join(cmd[3:])
-    total = len(columns) * len(seeds)
+        threads = asked_threads or (max(1, cores // jobs) if launcher != "slurm" else None)
+        cmd = [sys.executable, "-m", "sweeps.job" if runner == "job" else "srl.run.cli", "-m",
+               "experiment=" + ",".join(f"cols/{c['column']}" for c in columns),
+               "seed=" + ",".join(map(str, seeds)), *common, f"sweep_name={sweep_name}",
+               f"hydra.sweep.dir={sweep_dir}", f"hydra.sweep.subdir={SUBDIR}", "hydra.job.name=train"]
+        if launcher == "joblib":
+            cmd += ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={jobs}"]
+        elif launcher in ("slurm", "local"):
+            cmd += [f"hydra/launcher={launcher}"]
+        if threads:
+            cmd.append(f"threads={threads}")
+        shown = ("srl-train " if runner == "srl-train" else "python -m sweeps.job ") + shlex.join(cmd[3:])
+        total = len(columns) * len(seeds)
 
-    previous = None
-    if (sweep_dir / "sweep.json").is_file():  # a rerun into the same folder: the same table, resumed
-        try:
-            previous = json.loads((sweep_dir / "sweep.json").read_text())
-        except ValueError:
-            previous = {}
-        for key, value in (("name", d["name"]), ("dataset", d["dataset"]), ("profile", profile)):
-            if previous.get(key) != value:
-                raise SweepError(f"sweep_dir={sweep_dir}: holds a sweep of another {key} ({previous.get(key)!r}, "
-                                 f"not {value!r}); use another sweep_dir")
-    plan = {}
-    if previous is not None and opts.get("dry_run", "false").lower() not in ("1", "true", "yes"):
-        if runner != "job":
-            raise SweepError(f"sweep_dir={sweep_dir} holds a sweep already: resuming needs runner=job")
-        pinned = [*job_overrides, f"sweep_name={sweep_name}"]
-        plan = plan_rerun(sweep_dir, columns, seeds,
-                          lambda col: compose_plain([*pinned, f"experiment=cols/{col}", "seed=0"]), rerun)
+        previous = None
+        if (sweep_dir / "sweep.json").is_file():  # a rerun into the same folder: the same table, resumed
+            try:
+                previous = json.loads((sweep_dir / "sweep.json").read_text())
+            except ValueError:
+                previous = {}
+            for key, value in (("name", d["name"]), ("dataset", d["dataset"]), ("profile", profile)):
+                if previous.get(key) != value:
+                    raise SweepError(f"sweep_dir={sweep_dir}: holds a sweep of another {key} ({previous.get(key)!r}, "
+                                     f"not {value!r}); use another sweep_dir")
+        plan = {}
+        if previous is not None and not dry:
+            if runner != "job":
+                raise SweepError(f"sweep_dir={sweep_dir} holds a sweep already: resuming needs runner=job")
+            pinned = [*job_overrides, f"sweep_name={sweep_name}"]
+            plan = plan_rerun(sweep_dir, columns, seeds,
+                              lambda col: compose_plain([*pinned, f"experiment=cols/{col}", "seed=0"]), rerun,
+                              data_checksum=dataset_checksum(data_dir))
+            unknown = [Path(e["dir"]).name for e in plan.values() if e.get("data") == "unknown"]
+            if unknown:
+                more = ", ..." if len(unknown) > 4 else ""
+                print(f"[sweep] {len(unknown)} done job(s) record no dataset checksum (written before results named "
+                      f"their data): kept, their data unknown ({', '.join(unknown[:4])}{more})", flush=True)
 
-    sweep_dir.mkdir(parents=True, exist_ok=True)
-    manifest = {"name": d["name"], "table": d["table"], "dataset": d["dataset"], "profile": profile,
-                "definition": d["path"], "columns": columns, "seeds": seeds,
-                "expected": [{"column": c["column"], "seed": s} for c in columns for s in seeds],
-                "launcher": launcher, "jobs": jobs if launcher == "joblib" else None, "threads": threads,
-                "runner": runner, "command": shown, "argv": cmd[1:], "cwd": os.getcwd(),
-                "started": datetime.now().isoformat(timespec="seconds")}
-    if previous:
-        manifest["earlier_runs"] = [*previous.get("earlier_runs", []),
-                                    {k: previous.get(k) for k in ("started", "finished", "returncode", "stopped")}]
-    (sweep_dir / "sweep.json").write_text(json.dumps(manifest, indent=2))
-    print(f"[sweep] {d['name']} ({d['dataset']}, profile {profile}): {len(columns)} columns x {len(seeds)} seeds "
-          f"= {total} jobs, {launcher}{f' x{jobs}' if launcher == 'joblib' else ''}"
-          f"{f', {threads} torch threads each' if threads else ''}; folder {sweep_dir}")
-    print(f"[sweep] {shown}", flush=True)
-    if opts.get("dry_run", "false").lower() in ("1", "true", "yes"):
-        return 0
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        manifest = {"name": d["name"], "table": d["table"], "dataset": d["dataset"], "profile": profile,
+                    "dataset_dir": str(data_dir), "data_checksum": dataset_checksum(data_dir),
+                    "definition": d["path"], "columns": columns, "seeds": seeds,
+                    "expected": [{"column": c["column"], "seed": s} for c in columns for s in seeds],
+                    "launcher": launcher, "jobs": jobs if launcher == "joblib" else None, "threads": threads,
+                    "runner": runner, "command": shown, "argv": cmd[1:], "cwd": os.getcwd(),
+                    "started": datetime.now().isoformat(timespec="seconds")}
+        if previous:
+            manifest["earlier_runs"] = [*previous.get("earlier_runs", []),
+                                        {k: previous.get(k) for k in ("started", "finished", "returncode", "stopped")}]
+        write_json(sweep_dir / "sweep.json", manifest)
+        print(f"[sweep] {d['name']} ({d['dataset']}, profile {profile}): {len(columns)} columns x {len(seeds)} seeds "
+              f"= {total} jobs, {launcher}{f' x{jobs}' if launcher == 'joblib' else ''}"
+              f"{f', {threads} torch threads each' if threads else ''}; folder {sweep_dir}")
+        print(f"[sweep] {shown}", flush=True)
+        if dry:
+            return 0
 
-    actions = [e["action"] for e in plan.values()]
-    if plan:
-        for e in plan.values():
-            if e["dir"] and e["action"] != "skip":
-                _clear(Path(e["dir"]), keep_checkpoints=e["action"] == "resume")
-        (sweep_dir / PLAN).write_text(json.dumps({"jobs": plan}, indent=2))
-        print(f"[sweep] resuming {sweep_dir}: {actions.count('skip')} done (kept), {actions.count('resume')} "
-              f"resumed from their last.ckpt, {actions.count('fresh')} (re)started", flush=True)
-        for e in plan.values():
-            if e["action"] == "fresh" and e["state"] != "not started":
-                print(f"[sweep]   rerun from scratch: {Path(e['dir']).name} (was {e['state']})", flush=True)
-    else:
-        (sweep_dir / PLAN).unlink(missing_ok=True)
-
-    t0 = time.time()
-    proc = None
-    handlers = {s: signal.signal(s, raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
-    stop = threading.Event()
-    monitor = None
-    rc = None
-    try:
-        try:
-            generate_dataset_if_missing(cfg, data_root, extra)
-        except subprocess.CalledProcessError as e:
-            manifest["error"] = f"dataset generation failed: {shlex.join(e.cmd)} exited with {e.returncode}"
-            (sweep_dir / "sweep.json").write_text(json.dumps(manifest, indent=2))
-            print(f"[sweep] {manifest['error']}", file=sys.stderr)
-            return 1
-        if plan and actions.count("skip") == len(actions):
-            print("[sweep] every job is done already: nothing to launch", flush=True)
-            rc = 0
+        actions = [e["action"] for e in plan.values()]
+        if plan:
+            for e in plan.values():
+                if e["dir"] and e["action"] != "skip":
+                    _clear(Path(e["dir"]), keep_checkpoints=e["action"] == "resume")
+            write_json(sweep_dir / PLAN, {"jobs": plan})
+            print(f"[sweep] resuming {sweep_dir}: {actions.count('skip')} done (kept), {actions.count('resume')} "
+                  f"resumed from their last.ckpt, {actions.count('fresh')} (re)started", flush=True)
+            for e in plan.values():
+                if e["action"] == "fresh" and e["state"] != "not started":
+                    print(f"[sweep]   rerun from scratch: {Path(e['dir']).name} (was {e['state']})", flush=True)
         else:
-            env = dict(os.environ, SRL_SWEEP_TOTAL=str(total), PYTHONUNBUFFERED="1")
-            env["SRL_SWEEP_PLAN"] = str(sweep_dir / PLAN) if plan else ""
-            if gpus:
-                env["SRL_SWEEP_GPUS"] = str(gpus)
-            if threads:
-                env.setdefault("OMP_NUM_THREADS", str(threads))
-            seen = set(sweep_dir.glob("*/metrics.json"))
-            monitor = threading.Thread(target=progress_monitor, daemon=True,
-                                       args=(sweep_dir, total, stop, seen, actions.count("skip")))
-            monitor.start()
-            with open(sweep_dir / "sweep.log", "a" if previous else "w") as log:
-                # its own session: a signal to this process's group does not reach the jobs half-way; stop_jobs
-                # ends them all (the launcher, its workers, every job.pid) and waits for them
-                proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
-                                        bufsize=1, start_new_session=True)
-                assert proc.stdout is not None
-                for line in proc.stdout:
-                    sys.stdout.write(line)
-                    log.write(line)
-                rc = proc.wait()
-    except Stopped as e:
-        print(f"\n[sweep] {e}: stopping every job of the sweep (each keeps its last checkpoint)", flush=True)
-        if proc is not None and proc.stdout is not None:  # keep draining the jobs' output while they stop
-            threading.Thread(target=lambda: [sys.stdout.write(x) for x in proc.stdout], daemon=True).start()
-        took = stop_jobs(proc, sweep_dir)
-        stop.set()
-        manifest.update(finished=datetime.now().isoformat(timespec="seconds"), returncode=None, stopped=str(e),
-                        wall_time_s=round(time.time() - t0, 1))
-        (sweep_dir / "sweep.json").write_text(json.dumps(manifest, indent=2))
-        print(f"[sweep] stopped by {e} ({took:.1f} s to end the jobs); {eta_line(sweep_dir)}; run the same command "
-              f"again to resume (python -m sweeps.run status sweep_dir={sweep_dir})", flush=True)
-        return 128 + e.signum
-    finally:
-        for s, h in handlers.items():
-            signal.signal(s, h)
-    stop.set()
-    if monitor is not None:
-        monitor.join()
-    manifest.update(finished=datetime.now().isoformat(timespec="seconds"), returncode=rc,
-                    wall_time_s=round(time.time() - t0, 1))
-    (sweep_dir / "sweep.json").write_text(json.dumps(manifest, indent=2))
-    if rc:
-        print(f"[sweep] the multirun exited with status {rc} (see {sweep_dir / 'sweep.log'}); collecting anyway")
-    from sweeps.collect import (
-        collect,  # lazy: matplotlib, only once there is something to collect
-    )
+            (sweep_dir / PLAN).unlink(missing_ok=True)
 
-    summary = collect(sweep_dir)
-    print(Path(summary["results_md"]).read_text())
-    print(f"[sweep] {summary['ok']}/{summary['expected']} jobs ok in {time.time() - t0:.0f} s; "
-          f"{summary['results_md']}, {summary['results_csv']}")
-    return 0 if rc == 0 and not summary["failed"] else 1
+        t0 = time.time()
+        proc = None
+        handlers = {s: signal.signal(s, raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
+        stop = threading.Event()
+        monitor = None
+        rc = None
+        try:
+            try:
+                generate_dataset_if_missing(cfg, data_root, extra)
+            except subprocess.CalledProcessError as e:
+                manifest["error"] = f"dataset generation failed: {shlex.join(e.cmd)} exited with {e.returncode}"
+                write_json(sweep_dir / "sweep.json", manifest)
+                print(f"[sweep] {manifest['error']}", file=sys.stderr)
+                return 1
+            if manifest["data_checksum"] is None:  # generated just now: the data the jobs will read
+                manifest["data_checksum"] = dataset_checksum(data_dir)
+                write_json(sweep_dir / "sweep.json", manifest)
+            if plan and actions.count("skip") == len(actions):
+                print("[sweep] every job is done already: nothing to launch", flush=True)
+                rc = 0
+            else:
+                env = dict(os.environ, SRL_SWEEP_TOTAL=str(total), PYTHONUNBUFFERED="1")
+                env["SRL_SWEEP_PLAN"] = str(sweep_dir / PLAN) if plan else ""
+                if gpus:
+                    env["SRL_SWEEP_GPUS"] = str(gpus)
+                if threads:
+                    env.setdefault("OMP_NUM_THREADS", str(threads))
+                seen = set(sweep_dir.glob("*/metrics.json"))
+                monitor = threading.Thread(target=progress_monitor, daemon=True,
+                                           args=(sweep_dir, total, stop, seen, actions.count("skip")))
+                monitor.start()
+                with open(sweep_dir / "sweep.log", "a" if previous else "w") as log:
+                    # its own session: a signal to this process's group does not reach the jobs half-way; stop_jobs
+                    # ends them all (the launcher, its workers, every job.pid) and waits for them
+                    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+                                            bufsize=1, start_new_session=True)
+                    assert proc.stdout is not None
+                    for line in proc.stdout:
+                        sys.stdout.write(line)
+                        log.write(line)
+                    rc = proc.wait()
+        except Stopped as e:
+            print(f"\n[sweep] {e}: stopping every job of the sweep (each keeps its last checkpoint)", flush=True)
+            if proc is not None and proc.stdout is not None:  # keep draining the jobs' output while they stop
+                threading.Thread(target=lambda: [sys.stdout.write(x) for x in proc.stdout], daemon=True).start()
+            took = stop_jobs(proc, sweep_dir)
+            stop.set()
+            manifest.update(finished=datetime.now().isoformat(timespec="seconds"), returncode=None, stopped=str(e),
+                            wall_time_s=round(time.time() - t0, 1))
+            write_json(sweep_dir / "sweep.json", manifest)
+            print(f"[sweep] stopped by {e} ({took:.1f} s to end the jobs); {eta_line(sweep_dir)}; run the same command "
+                  f"again to resume (python -m sweeps.run status sweep_dir={sweep_dir})", flush=True)
+            return 128 + e.signum
+        finally:
+            for s, h in handlers.items():
+                signal.signal(s, h)
+        stop.set()
+        if monitor is not None:
+            monitor.join()
+        manifest.update(finished=datetime.now().isoformat(timespec="seconds"), returncode=rc,
+                        wall_time_s=round(time.time() - t0, 1))
+        write_json(sweep_dir / "sweep.json", manifest)
+        if rc:
+            print(f"[sweep] the multirun exited with status {rc} (see {sweep_dir / 'sweep.log'}); collecting anyway")
+        from sweeps.collect import (
+            collect,  # lazy: matplotlib, only once there is something to collect
+        )
+
+        summary = collect(sweep_dir)
+        print(Path(summary["results_md"]).read_text())
+        print(f"[sweep] {summary['ok']}/{summary['expected']} jobs ok in {time.time() - t0:.0f} s; "
+              f"{summary['results_md']}, {summary['results_csv']}")
+        return 0 if rc == 0 and not summary["failed"] else 1
 
 
 if __name__ == "__main__":

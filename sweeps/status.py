@@ -10,7 +10,7 @@ import json
 import math
 from pathlib import Path
 
-from sweeps.folders import expected_jobs, job_key, job_state
+from sweeps.folders import dataset_checksum, expected_jobs, job_key, job_state, record_checksum
 
 STATES = ("done", "running", "interrupted", "failed", "not started")
 
@@ -113,6 +113,25 @@ def eta_line(sweep_dir: str | Path) -> str:
     return f"about {fmt_duration(left)} left ({how})" if left is not None else f"time left unknown ({how})"
 
 
+def data_line(manifest: dict, rows: list[dict]) -> str:
+    """The data the done jobs were made on (their records' checksums) beside the dataset on disk now."""
+    now = dataset_checksum(manifest.get("dataset_dir")) if manifest.get("dataset_dir") else None
+    made: dict = {}
+    for r in rows:
+        if r["state"] == "done" and r["dir"]:
+            made.setdefault(record_checksum(r["dir"]), []).append(r)
+    unknown = len(made.pop(None, []))
+    parts = []
+    for checksum, done in made.items():
+        mark = "" if now is None else (" = the dataset on disk" if checksum == now else " (NOT the dataset on disk)")
+        parts.append(f"{len(done)} done on {checksum[:12]}…{mark}")
+    if unknown:
+        parts.append(f"{unknown} done with no recorded checksum (unknown)")
+    disk = f"; the dataset on disk: {now[:12]}…" if now and not made else ""
+    flag = " — jobs made on different data" if len(made) > 1 else ""
+    return f"[status] data: {', '.join(parts) or 'no job done yet'}{disk}{flag}"
+
+
 def status_lines(sweep_dir: str | Path) -> list[str]:
     manifest, rows = sweep_jobs(sweep_dir)
     counts = {s: sum(r["state"] == s for r in rows) for s in STATES}
@@ -120,6 +139,8 @@ def status_lines(sweep_dir: str | Path) -> list[str]:
     what = (f"env {manifest.get('env')}" if manifest.get("kind") == "rl" else
             f"{manifest.get('dataset', '?')}, profile {manifest.get('profile', '?')}")
     lines = [f"[status] {title} ({what}): {len(rows)} jobs: " + ", ".join(f"{counts[s]} {s}" for s in STATES)]
+    if manifest.get("kind") != "rl":
+        lines.append(data_line(manifest, rows))
     width = max([len(f"{r['column']} seed {r['seed']}") for r in rows] or [0])
     for r in rows:
         label = f"{r['column']} seed {r['seed']}".ljust(width)

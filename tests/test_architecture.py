@@ -17,16 +17,18 @@ ROOT = Path(__file__).resolve().parent.parent
 ENTRY_POINTS = {"srl.run.cli", "sim.generate", "srl.rl.cli", "srl.rl.throughput"}
 NO_FRAMEWORKS = ("lightning", "hydra", "omegaconf", "wandb")
 #: room -> (the frameworks it must not import, the srl packages it may import besides its own)
+#: what every room above the ground floor may use: the user's errors and the result-file writers (standard library)
+SHARED = {"srl.errors", "srl.files"}
 ROOMS = {
     "srl/priors": (NO_FRAMEWORKS, {"srl.backbones"}),
     "srl/metrics": (NO_FRAMEWORKS, set()),
     "srl/backbones": (NO_FRAMEWORKS, set()),
-    "srl/data": (("hydra", "omegaconf", "wandb"), {"srl.priors"}),
-    "srl/methods": (("wandb",), {"srl.backbones", "srl.priors", "srl.data"}),
-    "srl/report": (("hydra", "omegaconf"), {"srl.metrics", "srl.priors", "srl.methods", "srl.backbones", "srl.data"}),
-    "srl/run": ((), {"srl.metrics", "srl.priors", "srl.methods", "srl.backbones", "srl.data", "srl.report",
-                     "srl.errors"}),
-    "srl/rl": ((), {"srl.backbones", "srl.methods", "srl.run", "srl.errors"}),
+    "srl/data": (("hydra", "omegaconf", "wandb"), {"srl.priors", *SHARED}),
+    "srl/methods": (("wandb",), {"srl.backbones", "srl.priors", "srl.data", *SHARED}),
+    "srl/report": (("hydra", "omegaconf"), {"srl.metrics", "srl.priors", "srl.methods", "srl.backbones", "srl.data",
+                                            *SHARED}),
+    "srl/run": ((), {"srl.metrics", "srl.priors", "srl.methods", "srl.backbones", "srl.data", "srl.report", *SHARED}),
+    "srl/rl": ((), {"srl.backbones", "srl.methods", "srl.run", *SHARED}),
 }
 GROUND_FLOOR = [*(str(p.relative_to(ROOT)) for room in ("srl/priors", "srl/metrics", "srl/backbones")
                   for p in sorted((ROOT / room).glob("*.py"))), "sim/format.py"]

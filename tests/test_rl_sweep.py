@@ -50,7 +50,7 @@ def test_dry_run_lists_the_jobs_and_writes_the_manifest(tmp_path):
     assert "obs=learned" in jobs[1] and "column=priors5" in jobs[1] and "run=<priors5_freeze3 seed 0>" in jobs[1]
     assert "obs=pixels" in jobs[3] and "seed=0" in jobs[3] and "total_steps=81920" in jobs[3]
     assert all("seed=0" in x for x in jobs[:len(cols)]) and all("seed=2" in x for x in jobs[2 * len(cols):])
-    assert sorted(x.name for x in tmp_path.iterdir()) == ["sweep.json"]  # nothing launched
+    assert sorted(x.name for x in tmp_path.iterdir()) == [".sweep.lock", "sweep.json"]  # nothing launched
 
     sub = tmp_path / "sub"
     p = _sweep(["rl_table2", f"sweep_dir={sub}", "dry_run=true", "seeds=4", "columns=random,ground_truth",

@@ -527,14 +527,18 @@ def test_sigterm_ends_every_job_and_leaves_them_resumable(data_root, tiny_button
 def test_a_rerun_keeps_done_jobs_and_refuses_a_changed_config(smoke_sweep, data_root):
     sweep, _ = smoke_sweep
     args = ["smoke", "jobs=2", f"data_root={data_root}", f"sweep_dir={sweep}", *LONGER]
-    files = {p: (p.stat().st_mtime_ns, p.stat().st_size) for p in sweep.rglob("*") if p.is_file()}
+    def files_now():  # every file of the sweep but its lock (taken by the refused rerun, then let go)
+        return {p: (p.stat().st_mtime_ns, p.stat().st_size) for p in sweep.rglob("*")
+                if p.is_file() and p.name != ".sweep.lock"}
+
+    files = files_now()
     p = _sweep([*args, "lr=0.002"])
     assert p.returncode == 2, p.stdout[-3000:] + p.stderr[-3000:]
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("sweeps.run: error: "), p.stderr
     assert "3 job(s) ran with another config" in lines[0] and "lr: 0.001 -> 0.002" in lines[0]
     assert "rerun=changed" in lines[0] and "1_priors5_freeze3_s0" in lines[0]
-    assert {p: (p.stat().st_mtime_ns, p.stat().st_size) for p in sweep.rglob("*") if p.is_file()} == files
+    assert files_now() == files
     # the same command again: every job is done, nothing is launched, the jobs' files stay as they were
     p = _sweep(args)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]

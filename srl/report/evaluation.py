@@ -27,6 +27,7 @@ import numpy as np
 import torch
 
 from srl.backbones import IMAGENET_MEAN, IMAGENET_STD
+from srl.files import atomic_target
 from srl.metrics.reference_offset import reference_offset
 from srl.metrics.scores import all_metrics, knn_indices
 from srl.priors.pairs import at_reference
@@ -84,8 +85,9 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
         for split, idx in (("val", va), ("train", tr)):
             metrics[split][f"reference_offset_{name}"] = reference_offset(states[idx], ep[idx], at[idx])["ratio"]
             metrics[split][f"reference_offset_{name}_gt"] = reference_offset(gt[idx], ep[idx], at[idx])["ratio"]
-    np.savez_compressed(out_dir / "states.npz", states=states.astype(np.float32), episode=ep, state=gt,
-                        reward=reward, val_mask=np.isin(np.arange(len(gt)), va))
+    with atomic_target(out_dir / "states.npz", "the learned states") as tmp, open(tmp, "wb") as f:
+        np.savez_compressed(f, states=states.astype(np.float32), episode=ep, state=gt, reward=reward,
+                            val_mask=np.isin(np.arange(len(gt)), va))
     if figures:
         plots = out_dir / "plots"
         figs = {

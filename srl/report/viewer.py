@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from srl.files import write_text
 from srl.metrics.scores import knn_indices
 
 __all__ = ["viewer_html", "write_viewer", "subsample", "project"]
@@ -278,7 +279,7 @@ def write_viewer(path, *args, **kwargs) -> Path:
     """:func:`viewer_html` written to ``path`` (its folder created); returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(viewer_html(*args, **kwargs), encoding="utf-8")
+    write_text(path, viewer_html(*args, **kwargs), "the viewer page")
     return path
 
 

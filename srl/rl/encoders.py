@@ -20,6 +20,7 @@ import numpy as np
 import torch
 from torch.nn.utils.fusion import fuse_conv_bn_eval
 
+from sim.format import file_sha256
 from srl.errors import CheckpointError
 from srl.methods.encoder import EncoderModule
 from srl.run.build import build_module
@@ -58,16 +59,23 @@ def _freeze(module):
 
 def run_info(run_dir: Path) -> dict:
     """What the RL job needs to know about a run folder before loading it: method, scene, image size, state
-    dim. A :class:`srl.errors.CheckpointError` for a folder ``srl-train`` did not write, or a run with no encoder."""
+    dim, and what the encoder was made of (the data checksum and scene version its metrics.json records, the
+    checkpoint and its SHA-256). A :class:`srl.errors.CheckpointError` for a folder ``srl-train`` did not write, or a
+    run with no encoder."""
     folder = read_run(run_dir)
     cfg, spec = folder.cfg, folder.method
     if spec.build is None:
         raise CheckpointError(f"{folder.path}: a method={spec.name} run has no encoder; use obs=ground_truth")
     if spec.trains and folder.checkpoint() is None:
         raise CheckpointError(f"{folder.path}: no checkpoint in {folder.path / 'checkpoints'} (unfinished run?)")
+    ckpt, made = folder.checkpoint(), folder.metrics.get("config") or {}
     return {"method": spec.name, "priors": str(cfg.priors.name) if spec.priors and cfg.get("priors") else None,
             "scene": str(cfg.dataset.scene), "dataset": str(cfg.dataset.name), "image_size": int(cfg.image_size),
-            "state_dim": int(cfg.state_dim), "seed": int(cfg.seed)}
+            "state_dim": int(cfg.state_dim), "seed": int(cfg.seed),
+            # what the encoder was made of: its data (None for a run written before results named it) and weights
+            "data_checksum": made.get("data_checksum"), "scene_version": made.get("scene_version"),
+            "checkpoint": None if ckpt is None else str(ckpt),
+            "checkpoint_sha256": None if ckpt is None else file_sha256(ckpt)}
 
 
 def _rebuild(folder: RunFolder):

@@ -15,7 +15,6 @@ fixed evaluation; writes into the run folder (``cfg.run_dir``):
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -27,6 +26,7 @@ from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecNormalize
 
 from srl.errors import CheckpointError
+from srl.files import write_json
 from srl.rl.encoders import run_info
 from srl.rl.envs import ENCODE, make_vec_env
 from srl.rl.observations import OBSERVATIONS
@@ -138,17 +138,19 @@ def run(cfg: DictConfig) -> dict:
                "normalize_obs": normalize is not None, "train_wall_s": round(train_wall, 2),
                "steps_per_s": round(model.num_timesteps / max(train_wall, 1e-9), 1),
                "wall_time_s": round(time.time() - t0, 2)}
-        (run_dir / "rl.json").write_text(json.dumps(out, indent=2))
+        write_json(run_dir / "rl.json", out, "the RL job's results")
         print(f"[srl-rl] {spec['obs']} on {cfg.env.name}: success rate {out['success_rate']:.2f}, mean return "
               f"{out['mean_return']:.2f} over {ev['episodes']} evaluation episodes after {model.num_timesteps} "
               f"steps ({out['steps_per_s']:.0f} steps/s); run folder {run_dir}")
         return out
     except BaseException as exc:
         if not isinstance(exc, RLConfigError):
-            run_dir.mkdir(parents=True, exist_ok=True)
-            (run_dir / "rl.json").write_text(json.dumps(
-                {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
-                 "wall_time_s": round(time.time() - t0, 2)}, indent=2))
+            try:  # on a full disk the record cannot be written either: the first error is the one to see
+                run_dir.mkdir(parents=True, exist_ok=True)
+                write_json(run_dir / "rl.json", {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
+                                                 "wall_time_s": round(time.time() - t0, 2)}, "the failure record")
+            except OSError:
+                pass
         raise
     finally:
         if venv is not None:

@@ -7,7 +7,6 @@ the console scripts: ``python -m srl.run.cli [overrides]`` is ``srl-train``, ``p
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import warnings
 from pathlib import Path
@@ -19,6 +18,7 @@ from omegaconf import DictConfig
 
 from sim.hydra_cli import check_overrides
 from srl.errors import exit_user_error, user_error_message
+from srl.files import write_json
 from srl.report.evaluation import evaluate_module
 from srl.run.build import CONF_DIR, build_datamodule, build_module
 from srl.run.run_folder import load_run, read_run
@@ -83,7 +83,7 @@ def evaluate(args) -> int:
     metrics = evaluate_module(module, dm, out, k=args.k or int(cfg.knn_k), nieqa=not args.no_nieqa,
                               viewer=not args.no_viewer)
     base.update(metrics)
-    (out / "metrics.json").write_text(json.dumps(base, indent=2, default=float))
+    write_json(out / "metrics.json", base, "the run's metrics", default=float)
     v = metrics["val"]
     nieqa = "; ".join(f"NIEQA {key[6:]} " + (f"{v[key]:.3f}" if v[key] is not None else
                                               f"not computable ({v['not_computable'][key]})")

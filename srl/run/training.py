@@ -7,7 +7,6 @@ Used by ``srl-train`` (:mod:`srl.run.cli`) and the sweep job (``sweeps.job``).
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -16,8 +15,9 @@ import torch
 from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import DictConfig, OmegaConf
 
-from sim.format import jsonable
+from sim.format import data_identity, jsonable
 from srl.errors import CheckpointError, check_checkpoint
+from srl.files import write_json
 from srl.methods import METHODS
 from srl.report.evaluation import evaluate_module
 from srl.run.build import (
@@ -31,6 +31,7 @@ from srl.run.build import (
     resolve_epochs,
     resolve_precision,
 )
+from srl.run.checkpoint_io import AtomicCheckpointIO
 from srl.run.config import check_config
 
 
@@ -78,14 +79,15 @@ def run(cfg: DictConfig) -> dict:
                           f"least method.min_steps={min_steps} steps ({steps} steps an epoch)")
                 tcfg["max_epochs"] = epochs
             trainer = L.Trainer(default_root_dir=str(run_dir), logger=loggers, callbacks=build_callbacks(cfg, run_dir),
-                                precision=resolve_precision(cfg.precision, tcfg.get("accelerator", "auto")), **tcfg)
+                                precision=resolve_precision(cfg.precision, tcfg.get("accelerator", "auto")),
+                                plugins=[AtomicCheckpointIO()], **tcfg)  # checkpoints written, then renamed
             trainer.fit(module, datamodule=dm, ckpt_path=str(ckpt) if ckpt else None)
             if trainer.global_rank != 0:  # DDP: rank 0 alone evaluates and writes metrics.json, states.npz, plots
                 return {"status": "ok", "rank": int(trainer.global_rank)}
             best = trainer.checkpoint_callback.best_model_path or None
             if cfg.callbacks.evaluate == "best" and best:
                 module = type(module).load_from_checkpoint(best, map_location="cpu")
-        summary = {"dataset": cfg.dataset.name, "dataset_dir": str(path), "method": method,
+        summary = {"dataset": cfg.dataset.name, "dataset_dir": str(path), **data_identity(dm.meta), "method": method,
                    "priors": cfg.priors.name if spec.priors else None,
                    "priors_weights": OmegaConf.to_container(cfg.priors.weights) if spec.priors else None,
                    "priors_split": {k: list(v) for k, v in getattr(module, "slices", {}).items()} or None,
@@ -104,7 +106,7 @@ def run(cfg: DictConfig) -> dict:
                                   figures=bool(cfg.evaluate_at_end), loggers=loggers,
                                   viewer=bool(cfg.callbacks.get("viewer", True)))
         metrics.update({"config": summary, "wall_time_s": round(time.time() - t0, 2), "status": "ok"})
-        (run_dir / "metrics.json").write_text(json.dumps(jsonable(metrics), indent=2))
+        write_json(run_dir / "metrics.json", jsonable(metrics), "the run's metrics")
         print(f"[srl-train] {method}: val KNN-MSE {metrics['val']['knn_mse']:.4g} "
               f"(ground-truth floor {metrics['val']['knn_mse_floor']:.4g}, "
               f"ratio {metrics['val']['knn_mse_ratio']:.2f}); run folder {run_dir}")
@@ -112,10 +114,12 @@ def run(cfg: DictConfig) -> dict:
     except BaseException as exc:
         if getattr(rank_zero_only, "rank", 0) != 0:  # DDP: rank 0 records the failure
             raise
-        run_dir.mkdir(parents=True, exist_ok=True)
-        (run_dir / "metrics.json").write_text(json.dumps(
-            {"status": "failed", "error": f"{type(exc).__name__}: {exc}", "wall_time_s": round(time.time() - t0, 2)},
-            indent=2))
+        try:  # the failure record; on a full disk it cannot be written either, and the first error is the one to see
+            run_dir.mkdir(parents=True, exist_ok=True)
+            write_json(run_dir / "metrics.json", {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
+                                                  "wall_time_s": round(time.time() - t0, 2)}, "the failure record")
+        except OSError:
+            pass
         raise
     finally:
         if any(type(lg).__name__ == "WandbLogger" for lg in loggers):

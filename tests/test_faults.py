@@ -1,0 +1,199 @@
+"""The faults a shared machine brings, each as the user meets it (issue 36): two sweeps into one folder (the lock),
+a dataset changed under a finished sweep (results name their data), and a full disk (atomic result files, one line).
+The kill -9 battery is ``bench/bench_faults.py``."""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import resource
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from srl.files import WriteError, atomic_target, write_json
+from sweeps.collect import collect
+from sweeps.folders import CollectError
+from sweeps.lock import LOCK_FILE, SweepLock
+from sweeps.status import status_lines
+
+ROOT = Path(__file__).resolve().parent.parent
+GT_ONLY = ["smoke", "columns=ground_truth"]  # the smoke sweep's ground-truth column: a real sweep in seconds
+
+
+def _env() -> dict:
+    return dict(os.environ, OMP_NUM_THREADS="1", WANDB_MODE="offline")
+
+
+def _sweep(args: list[str], timeout: int = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "sweeps.run", *args], cwd=ROOT, env=_env(), capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def _one_error_line(p: subprocess.CompletedProcess) -> str:
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and len(lines) == 1 and lines[0].startswith("sweeps.run: error: "), p.stderr[-3000:]
+    return lines[0]
+
+
+# ------------------------------------------------------------------------------------------ 1. one writer per folder
+def test_a_second_sweep_into_a_held_folder_is_refused_in_one_line(tmp_path, data_root, tiny_button_dir):
+    sweep = tmp_path / "sweep"
+    with SweepLock(sweep, "the first sweep (this test)") as lock:
+        assert lock.acquire() is None
+        line = _one_error_line(_sweep([*GT_ONLY, f"data_root={data_root}", f"sweep_dir={sweep}", "lr=0.005"]))
+        assert "in use by another sweep" in line and f"pid {os.getpid()}" in line and "the first sweep" in line
+        assert not (sweep / "sweep.json").exists()  # refused before it read or wrote anything
+        status = subprocess.run([sys.executable, "-m", "sweeps.run", "status", f"sweep_dir={sweep}"], cwd=ROOT,
+                                env=_env(), capture_output=True, text=True, timeout=60)
+        assert "no sweep.json" in status.stderr  # status reads the folder while it is held: no lock asked
+    p = _sweep([*GT_ONLY, f"data_root={data_root}", f"sweep_dir={sweep}"])
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    assert (sweep / LOCK_FILE).read_text() == ""  # let go when the sweep ended
+
+
+def test_two_sweeps_started_together_one_runs_one_is_refused(tmp_path, data_root, tiny_button_dir):
+    """The fault as a user met it: the same smoke sweep started twice into one folder, the second with lr=0.005."""
+    sweep = tmp_path / "sweep"
+    first = subprocess.Popen([sys.executable, "-m", "sweeps.run", *GT_ONLY, f"data_root={data_root}",
+                              f"sweep_dir={sweep}"], cwd=ROOT, env=_env(), stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not ((sweep / LOCK_FILE).exists() and (sweep / LOCK_FILE).read_text()) and time.time() < deadline:
+        time.sleep(0.05)  # the first one holds the folder from its first instant, before any job folder exists
+    second = _sweep([*GT_ONLY, f"data_root={data_root}", f"sweep_dir={sweep}", "lr=0.005"])
+    out, err = first.communicate(timeout=300)
+    assert first.returncode == 0, out[-2000:] + err[-2000:]
+    assert "in use by another sweep" in _one_error_line(second)
+    config = yaml.safe_load(next(sweep.glob("*/.hydra/config.yaml")).read_text())
+    assert config["lr"] == 0.001  # the refused sweep changed nothing
+
+
+def test_a_stale_lock_is_taken_over_and_said(tmp_path, data_root, tiny_button_dir):
+    sweep = tmp_path / "sweep"
+    gone = subprocess.Popen(["true"])
+    gone.wait()
+    sweep.mkdir()
+    (sweep / LOCK_FILE).write_text(json.dumps({"pid": gone.pid, "host": os.uname().nodename, "started": 0,
+                                               "command": "python -m sweeps.run smoke (killed with -9)"}))
+    p = _sweep([*GT_ONLY, f"data_root={data_root}", f"sweep_dir={sweep}", "dry_run=true"])
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert f"took over the lock of pid {gone.pid}" in p.stdout and "that process is gone" in p.stdout
+
+
+def test_a_lock_is_refused_while_a_job_of_the_folder_still_runs(tmp_path):
+    sweep = tmp_path / "sweep"
+    job = sweep / "0_priors5_freeze3_s0"
+    job.mkdir(parents=True)
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        from sweeps.folders import write_pid_file
+
+        write_pid_file(job, sleeper.pid)
+        with pytest.raises(Exception, match=r"job\(s\) of an earlier sweep still running: 0_priors5_freeze3_s0"):
+            SweepLock(sweep, "x").acquire()
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+    with SweepLock(sweep, "x") as lock:  # the job is gone: taken
+        assert lock.acquire() is None
+
+
+# ------------------------------------------------------------------------------------------ 2. results name their data
+def test_a_changed_dataset_under_a_finished_sweep_is_refused(tmp_path, tiny_button_dir):
+    data_root = tmp_path / "data"  # its own copy of the tiny preset: regenerated below
+    sweep = tmp_path / "sweep"
+    args = [*GT_ONLY, f"data_root={data_root}", f"sweep_dir={sweep}"]
+    p = _sweep(args)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    dataset = data_root / "tiny_button-64px"
+    before = json.loads((dataset / "dataset.json").read_text())["checksums"]["data"]
+    metrics = json.loads(next(sweep.glob("*/metrics.json")).read_text())
+    assert metrics["config"]["data_checksum"] == before and metrics["config"]["scene_version"] >= 1
+    assert json.loads((sweep / "sweep.json").read_text())["data_checksum"] == before
+
+    subprocess.run([sys.executable, "-m", "sim.generate", "dataset=tiny_button", f"data_root={data_root}", "seed=5",
+                    "overwrite=true", "workers=1"], cwd=ROOT, env=_env(), check=True, capture_output=True)
+    after = json.loads((dataset / "dataset.json").read_text())["checksums"]["data"]
+    assert after != before
+    line = _one_error_line(_sweep(args))
+    assert "made on other data than the dataset on disk" in line and "0_ground_truth_s0" in line
+    assert before[:12] in line and after[:12] in line and "rerun=changed" in line
+    assert any("NOT the dataset on disk" in x for x in status_lines(sweep))
+    p = _sweep([*args, "rerun=changed"])  # rerun on the data now on disk
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    assert json.loads(next(sweep.glob("*/metrics.json")).read_text())["config"]["data_checksum"] == after
+    assert any("= the dataset on disk" in x for x in status_lines(sweep))
+
+
+def _job(sweep: Path, name: str, column: str, seed: int, checksum: str | None) -> None:
+    d = sweep / name
+    (d / ".hydra").mkdir(parents=True)
+    (d / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump([f"experiment=cols/{column}", f"seed={seed}"]))
+    config = {"data_checksum": checksum} if checksum else {}
+    (d / "metrics.json").write_text(json.dumps({"status": "ok", "config": config, "val": {"knn_mse": 0.5}}))
+
+
+def test_collect_refuses_jobs_made_on_different_data(tmp_path):
+    (tmp_path / "sweep.json").write_text(json.dumps({"name": "t", "table": None, "dataset": "d", "profile": "cpu",
+                                                     "columns": [{"column": "supervised"}], "seeds": [0, 1, 2]}))
+    _job(tmp_path, "0_s", "supervised", 0, "a" * 64)
+    _job(tmp_path, "1_s", "supervised", 1, "b" * 64)
+    _job(tmp_path, "2_s", "supervised", 2, None)  # written before results named their data: unknown, never refused
+    with pytest.raises(CollectError, match=r"jobs made on different data: checksum aaaaaaaaaaaa… \(1 job: "
+                                           r"supervised s0\); checksum bbbbbbbbbbbb… \(1 job: supervised s1\)"):
+        collect(tmp_path, draw=False)
+    assert not (tmp_path / "results.csv").exists()
+    summary = collect(tmp_path, draw=False, mixed_data=True)
+    assert summary["ok"] == 3 and "1 job with no recorded checksum (unknown" in summary["data"]["text"]
+    (tmp_path / "1_s" / "metrics.json").unlink()
+    _job(tmp_path, "1_t", "supervised", 1, "a" * 64)
+    assert "Data: checksum aaaaaaaaaaaa… (2 jobs)" in Path(collect(tmp_path, draw=False)["results_md"]).read_text()
+
+
+# ------------------------------------------------------------------------------------------ 3. a full disk
+def test_a_failed_write_leaves_the_old_file_and_no_partial_one(tmp_path, monkeypatch):
+    path = tmp_path / "metrics.json"
+    write_json(path, {"status": "ok", "v": 1})
+
+    def full(self, *a, **kw):
+        raise OSError(errno.ENOSPC, "No space left on device", str(self))
+
+    monkeypatch.setattr(Path, "write_text", full)
+    with pytest.raises(WriteError, match=r"metrics\.json: No space left on device \(writing the run's metrics\)"):
+        write_json(path, {"status": "ok", "v": 2}, "the run's metrics")
+    monkeypatch.undo()
+    assert json.loads(path.read_text()) == {"status": "ok", "v": 1}  # the old file, whole
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json"]  # no temporary left
+    with pytest.raises(KeyError), atomic_target(tmp_path / "x.npz") as tmp:  # any error: the temporary goes
+        tmp.write_bytes(b"half")
+        raise KeyError("boom")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json"]
+
+
+def test_srl_train_on_a_full_disk_is_one_line_and_leaves_no_partial_file(tmp_path, tiny_button_dir):
+    """A file-size limit (RLIMIT_FSIZE, the checkpoint is larger) stands in for a full disk without a mount: the
+    checkpoint cannot be written. One line naming it, a non-zero exit, and every result file whole."""
+    run = tmp_path / "run"
+    limit = 1 << 20  # 1 MiB: the logs and metrics.json fit, the 6.5 MB checkpoint does not
+
+    def small_disk():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past the limit fails with EFBIG instead of a kill
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    p = subprocess.run([sys.executable, "-m", "srl.run.cli", f"dataset.dir={tiny_button_dir}", "dataset=tiny_button",
+                        "debug=fast", "callbacks.viewer=false", f"hydra.run.dir={run}"], cwd=ROOT, env=_env(),
+                       capture_output=True, text=True, timeout=300, preexec_fn=small_disk)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and lines[-1].startswith("srl-train: error: "), p.stderr[-3000:]
+    assert ".ckpt: File too large (writing a checkpoint)" in lines[-1] and "Traceback" not in p.stderr
+    assert not list(run.rglob(".*.tmp-*"))  # no temporary left
+    assert not list(run.rglob("*.ckpt"))  # no partial checkpoint
+    record = json.loads((run / "metrics.json").read_text())  # the failure record, whole
+    assert record["status"] == "failed" and "File too large" in record["error"]
