@@ -8,5 +8,6 @@
 - :mod:`srl.report`: evaluation of a run, figures, loggers, callbacks, the viewer;
 - :mod:`srl.run`: config checks, builders, one training job, the run-folder reader, ``srl-train``/``srl-evaluate``;
 - :mod:`srl.rl`: PPO on frozen representations, ``srl-rl``;
-- :mod:`srl.errors`: the user's errors (one line, exit 2), shared by every room.
+- :mod:`srl.errors`: the user's errors (one line, exit 2), and :mod:`srl.files`: result files written whole or not
+  at all (a failed write in one line); both shared by every room.
 """

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from srl.files import atomic_target, write_text
 from sweeps.folders import CollectError, shown_path
 from sweeps.rows import read_rows
 
@@ -101,7 +102,7 @@ def write_results(folder: str | Path, out: str | Path | None = None, md_path: st
     if order:  # the sweep's column order
         rows.sort(key=lambda r: order.index(r["column"]) if r["column"] in order else len(order))
     out = Path(out or folder / "rl-results.csv")
-    with open(out, "w", newline="") as f:
+    with atomic_target(out, "the RL results table") as tmp, open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["column", "seed", "split", "metric", "value"])
         w.writeheader()
         w.writerows(rows)
@@ -111,7 +112,7 @@ def write_results(folder: str | Path, out: str | Path | None = None, md_path: st
             f"- `{shown_path(f)}`: seeds {', '.join(map(str, s))}" for f, s in file_seeds.items())
     if problems:
         md += "\n\nMissing or failed jobs:\n" + "\n".join(f"- {x}" for x in problems)
-    Path(md_path or folder / "rl-results.md").write_text(md + "\n")
+    write_text(Path(md_path or folder / "rl-results.md"), md + "\n", "the RL results page")
     return rows, problems, md
 
 

@@ -5,6 +5,7 @@
   callbacks, checkpoint lookup);
 - :mod:`srl.run.training`: one training job, ``run(cfg)``: train, evaluate, write ``metrics.json``;
 - :mod:`srl.run.run_folder`: the one reader of a run folder (config, metrics, dataset, checkpoint);
+- :mod:`srl.run.checkpoint_io`: checkpoints written to a temporary name and renamed;
 - :mod:`srl.run.cli`: the entry points ``srl-train`` and ``srl-evaluate`` (nothing imports it).
 
 Rules: the only room that reads Hydra's config machinery besides the methods' builders; it may import every other
