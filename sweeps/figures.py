@@ -51,14 +51,23 @@ def _float(x) -> float | None:
     return v if math.isfinite(v) else None
 
 
+def log_files(job_dir: str | Path) -> list[Path]:
+    """A job folder's CSV logs in the order they were written: ``csv/metrics.csv``, then one per resume
+    (``csv_resumed``, ``csv_resumed2``, ...: ``srl.run.build.resumed_suffix``)."""
+    found = {}
+    for d in Path(job_dir).glob("csv*"):
+        m = re.fullmatch(r"csv(_resumed(\d*))?", d.name)
+        if m and (d / "metrics.csv").is_file():
+            found[0 if m.group(1) is None else int(m.group(2) or 1)] = d / "metrics.csv"
+    return [found[k] for k in sorted(found)]
+
+
 def read_curve(job_dir: str | Path) -> dict[int, float]:
     """{epoch (1 = after the first epoch): validation KNN-MSE ÷ floor} of one job folder ({} without a CSV).
-    A resumed run's ``csv_resumed/metrics.csv`` continues (and overrides) ``csv/metrics.csv``."""
+    A resumed run's ``csv_resumed/metrics.csv`` continues (and overrides) ``csv/metrics.csv``, and each later
+    resume's (``csv_resumed2/``, ``csv_resumed3/``, ...) the ones before it."""
     out: dict[int, float] = {}
-    for sub in ("csv", "csv_resumed"):
-        path = Path(job_dir) / sub / "metrics.csv"
-        if not path.exists():
-            continue
+    for path in log_files(job_dir):
         with open(path, newline="") as f:
             for row in csv.DictReader(f):
                 epoch = _float(row.get("epoch"))

@@ -65,6 +65,19 @@ def test_read_curve_per_epoch(tmp_path):
     assert figures.read_curve(tmp_path / "nothing") == {}
 
 
+def test_read_curve_reads_every_resume_in_order(tmp_path):
+    """A job interrupted three times: csv, csv_resumed, csv_resumed2, ..., csv_resumed10 (numeric order, not the
+    names' order), each later one overriding the epochs it repeats; other csv* folders are not logs."""
+    d = tmp_path / "job"
+    _metrics_csv(d / "csv" / "metrics.csv", [(0.09, 0.01), (0.08, 0.01)])  # epochs 1, 2
+    _metrics_csv(d / "csv_resumed" / "metrics.csv", [(0.07, 0.01), (0.06, 0.01)], start=1)  # 2 again, 3
+    _metrics_csv(d / "csv_resumed2" / "metrics.csv", [(0.05, 0.01)], start=3)  # 4
+    _metrics_csv(d / "csv_resumed10" / "metrics.csv", [(0.02, 0.01)], start=3)  # 4 again, last written
+    _metrics_csv(d / "csv_old" / "metrics.csv", [(1.0, 0.01)] * 9)
+    assert [p.parent.name for p in figures.log_files(d)] == ["csv", "csv_resumed", "csv_resumed2", "csv_resumed10"]
+    assert figures.read_curve(d) == pytest.approx({1: 9.0, 2: 7.0, 3: 6.0, 4: 2.0})
+
+
 def test_learning_curves_of_ok_trained_jobs(tmp_path):
     jobs = [{"column": "a", "seed": 0, "status": "ok", "dir": _job(tmp_path, "a0", "a", 0, 2.0, [(0.3, 0.1)])},
             {"column": "a", "seed": 1, "status": "ok", "dir": _job(tmp_path, "a1", "a", 1, 2.0, [(0.5, 0.1)])},

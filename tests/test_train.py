@@ -93,6 +93,30 @@ def test_resume_from_last_continues_the_epoch_count(synthetic_dir, tmp_path):
     assert epochs == {"1", "2"}  # the resumed run trained epochs 1 and 2 only
 
 
+def test_a_run_resumed_twice_keeps_both_partial_logs(synthetic_dir, tmp_path):
+    """Each resume logs to a folder of its own (csv_resumed, then csv_resumed2): the first resume's log is kept,
+    and the learning curve reads them all in order."""
+    from sweeps.figures import read_curve
+
+    base = [f"dataset.dir={synthetic_dir}", "state_dim=2", "debug=fast", "nieqa=false", "logger=tensorboard",
+            "evaluate_at_end=false"]
+    out = tmp_path / "run"
+    run(compose_train([*base, "epochs=1"], out))
+    ckpt = f"ckpt_path={out / 'checkpoints' / 'last.ckpt'}"
+    run(compose_train([*base, "epochs=2", ckpt], out))
+    first = (out / "csv_resumed" / "metrics.csv").read_bytes()
+    run(compose_train([*base, "epochs=3", ckpt], out))
+    assert (out / "csv_resumed" / "metrics.csv").read_bytes() == first  # untouched by the second resume
+
+    def epochs(sub: str) -> set[str]:
+        return {r.split(",")[0] for r in (out / sub / "metrics.csv").read_text().splitlines()[1:]}
+
+    assert (epochs("csv"), epochs("csv_resumed"), epochs("csv_resumed2")) == ({"0"}, {"1"}, {"2"})
+    assert sorted(p.name for p in out.glob("tensorboard*")) == ["tensorboard", "tensorboard_resumed",
+                                                                "tensorboard_resumed2"]
+    assert sorted(read_curve(out)) == [1, 2, 3]
+
+
 def test_last_checkpoint_is_the_last_epoch_even_when_the_best_is_earlier(synthetic_dir, tmp_path):
     """last.ckpt must follow the final epoch, not the best one (ckpt_path=last resumes from it).
 

@@ -156,8 +156,19 @@ def build_module(cfg, dm: SRLDataModule | None, settings=UNCHECKED) -> L.Lightni
     return None if spec.build is None else spec.build(cfg, dm, encoder_kwargs(cfg), settings)
 
 
+def resumed_suffix(run_dir: Path) -> str:
+    """The folder suffix of a resumed run's logs: ``_resumed`` for the first resume, then ``_resumed2``,
+    ``_resumed3``, ... (the first free one, over ``csv`` and ``tensorboard``), so that a run resumed twice keeps
+    every partial log."""
+    n = 1
+    while any((run_dir / f"{base}_resumed{n if n > 1 else ''}").exists() for base in ("csv", "tensorboard")):
+        n += 1
+    return f"_resumed{n if n > 1 else ''}"
+
+
 def build_loggers(cfg, run_dir: Path, resumed: bool):
-    loggers = [CSVLogger(save_dir=str(run_dir), name="", version="csv_resumed" if resumed else "csv")]
+    suffix = resumed_suffix(run_dir) if resumed else ""
+    loggers = [CSVLogger(save_dir=str(run_dir), name="", version=f"csv{suffix}")]
     wcfg = cfg.logger.get("wandb")
     if wcfg:
         online = os.environ.get("WANDB_MODE", "offline") == "online"
@@ -171,7 +182,7 @@ def build_loggers(cfg, run_dir: Path, resumed: bool):
     tbcfg = cfg.logger.get("tensorboard")
     if tbcfg:
         loggers.append(RunTensorBoardLogger(
-            save_dir=str(run_dir), version="tensorboard_resumed" if resumed else "tensorboard",
+            save_dir=str(run_dir), version=f"tensorboard{suffix}",
             params=OmegaConf.to_container(cfg, resolve=True), log_images=bool(tbcfg.get("log_images", True))))
     return loggers
 
