@@ -434,7 +434,7 @@ def sweep(argv: list[str] | None = None) -> int:
     manifest = {"name": d["name"], "table": d["table"], "dataset": d["dataset"], "profile": profile,
                 "definition": d["path"], "columns": columns, "seeds": seeds,
                 "expected": [{"column": c["column"], "seed": s} for c in columns for s in seeds],
-                "launcher": launcher, "jobs": jobs if launcher == "joblib" else None, "threads": threads,
+                "launcher": launcher, "jobs": jobs if launcher in ("joblib", "local") else None, "threads": threads,
                 "runner": runner, "command": shown, "argv": cmd[1:], "cwd": os.getcwd(),
                 "started": datetime.now().isoformat(timespec="seconds")}
     if previous:

@@ -63,28 +63,53 @@ def sweep_jobs(sweep_dir: str | Path) -> tuple[dict, list[dict]]:
     return manifest, rows
 
 
-def estimate(rows: list[dict], parallel: int) -> tuple[float | None, str]:
-    """Seconds left and how they were estimated: each job to go takes the mean wall time of the done jobs of its
-    column (else of all done jobs); a running job has its elapsed time deducted; ``parallel`` jobs at a time."""
-    done = [r for r in rows if r["state"] == "done" and isinstance(r["wall_time_s"], (int, float))]
+def _column_times(rows: list[dict]) -> tuple[dict, list[float]]:
+    """({column: wall times of its done jobs}, every done job's wall time)."""
+    by_col: dict = {}
+    for r in rows:
+        if r["state"] == "done" and isinstance(r["wall_time_s"], (int, float)):
+            by_col.setdefault(r["column"], []).append(float(r["wall_time_s"]))
+    return by_col, [t for times in by_col.values() for t in times]
+
+
+def job_left(row: dict, by_col: dict, overall: list[float]) -> float | None:
+    """Seconds one job has left: the mean wall time of the done jobs of its column (a job not started yet, of a
+    column with none done: the mean of all done jobs), less what a running job has run (at least 0). None for a
+    running job of a column with no done job (its elapsed time says nothing of its cost: a 15-minute autoencoder
+    would show 0 s left) and when no job is done at all."""
+    if row["state"] == "done":
+        return 0.0
+    times = by_col.get(row["column"])
+    if row["state"] == "running":
+        return max(0.0, sum(times) / len(times) - (row["elapsed_s"] or 0.0)) if times else None
+    times = times or overall
+    return sum(times) / len(times) if times else None
+
+
+def estimate(rows: list[dict], parallel: int) -> tuple[float | None, str, bool]:
+    """(seconds left, how they were estimated, whether the estimate is partial): the sum of :func:`job_left` over
+    the jobs to go, ``parallel`` jobs at a time. A running job of a column with no done job has no estimate: the
+    seconds are then those of the others (partial, and the text names the columns), or None when no job has one."""
     todo = [r for r in rows if r["state"] != "done"]
     if not todo:
-        return 0.0, "nothing left"
-    if not done:
-        return None, "no job done yet"
-    overall = sum(r["wall_time_s"] for r in done) / len(done)
-    by_col: dict = {}
-    for r in done:
-        by_col.setdefault(r["column"], []).append(r["wall_time_s"])
-    left = 0.0
-    for r in todo:
-        times = by_col.get(r["column"])
-        mean = sum(times) / len(times) if times else overall
-        left += max(0.0, mean - (r["elapsed_s"] or 0.0)) if r["state"] == "running" else mean
+        return 0.0, "nothing left", False
+    by_col, overall = _column_times(rows)
+    if not overall:
+        return None, "no job done yet", False
+    lefts = [(r, job_left(r, by_col, overall)) for r in todo]
+    unknown = [r for r, t in lefts if t is None]
+    left = sum(t for _, t in lefts if t is not None)
     parallel = max(1, min(parallel, len(todo)))
     plural = "s" if len(todo) > 1 else ""
-    return left / parallel, (f"{len(todo)} job{plural} to go, {parallel} at a time; {overall:.0f} s a job on "
-                             f"average over {len(done)} done")
+    how = (f"{len(todo)} job{plural} to go, {parallel} at a time; {sum(overall) / len(overall):.0f} s a job on "
+           f"average over {len(overall)} done")
+    if unknown:
+        cols = list(dict.fromkeys(r["column"] for r in unknown))
+        what = f"{len(unknown)} running job{'s' if len(unknown) > 1 else ''}"
+        how += f"; not counting {what} of a column with no job done yet ({', '.join(cols)}): time left unknown"
+        if len(unknown) == len(todo):
+            return None, how, True
+    return left / parallel, how, bool(unknown)
 
 
 def fmt_duration(seconds: float | None) -> str:
@@ -107,10 +132,19 @@ def parallelism(manifest: dict) -> int:
 
 
 def eta_line(sweep_dir: str | Path) -> str:
-    """``about 3 min left (5 jobs to go, 2 at a time; 40 s a job on average over 4 done)``."""
+    """``about 3 min left (5 jobs to go, 2 at a time; 40 s a job on average over 4 done)``; ``about 3 min left,
+    partial (...)`` when a running job's time left is unknown (see :func:`estimate`)."""
     manifest, rows = sweep_jobs(sweep_dir)
-    left, how = estimate(rows, parallelism(manifest))
-    return f"about {fmt_duration(left)} left ({how})" if left is not None else f"time left unknown ({how})"
+    left, how, partial = estimate(rows, parallelism(manifest))
+    return f"{_left_text(left, partial)} ({how})"
+
+
+def _left_text(left: float | None, partial: bool) -> str:
+    """``about 3 min left``, ``about 3 min left, partial`` (some job's time left is unknown) or ``time left
+    unknown``."""
+    if left is None:
+        return "time left unknown"
+    return f"about {fmt_duration(left)} left{', partial' if partial else ''}"
 
 
 def status_lines(sweep_dir: str | Path) -> list[str]:
@@ -121,12 +155,15 @@ def status_lines(sweep_dir: str | Path) -> list[str]:
             f"{manifest.get('dataset', '?')}, profile {manifest.get('profile', '?')}")
     lines = [f"[status] {title} ({what}): {len(rows)} jobs: " + ", ".join(f"{counts[s]} {s}" for s in STATES)]
     width = max([len(f"{r['column']} seed {r['seed']}") for r in rows] or [0])
+    by_col, overall = _column_times(rows)
     for r in rows:
         label = f"{r['column']} seed {r['seed']}".ljust(width)
         if r["state"] == "done":
             extra = f"{r['wall_time_s']:.0f} s" if isinstance(r["wall_time_s"], (int, float)) else ""
         elif r["state"] == "running":
-            extra = f"for {fmt_duration(r['elapsed_s'])} (pid {r['pid']})"
+            left = job_left(r, by_col, overall)
+            extra = (f"for {fmt_duration(r['elapsed_s'])} (pid {r['pid']}), "
+                     + (f"about {fmt_duration(left)} left" if left is not None else "time left unknown"))
         elif r["state"] == "interrupted":
             extra = (f"{r['reason']}; " if r["reason"] else "") + (
                 "resumes from checkpoints/last.ckpt" if r["checkpoint"] else "restarts (no checkpoint)")
@@ -136,7 +173,6 @@ def status_lines(sweep_dir: str | Path) -> list[str]:
             extra = ""
         where = f"  {Path(r['dir']).name}" if r["dir"] else ""
         lines.append(f"  {label}  {r['state']:<11} {extra}{where}".rstrip())
-    left, how = estimate(rows, parallelism(manifest))
-    lines.append(f"[status] {'about ' + fmt_duration(left) + ' left' if left is not None else 'time left unknown'}"
-                 f" ({how})")
+    left, how, partial = estimate(rows, parallelism(manifest))
+    lines.append(f"[status] {_left_text(left, partial)} ({how})")
     return lines

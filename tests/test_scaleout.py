@@ -38,6 +38,7 @@ def test_local_launcher_composes_and_sweeps_run_uses_it(tmp_path):
     assert main(["smoke", "launcher=local", f"sweep_dir={tmp_path}", "dry_run=true"]) == 0
     m = json.loads((tmp_path / "sweep.json").read_text())
     assert m["launcher"] == "local" and "hydra/launcher=local" in m["command"] and "threads=1" in m["command"]
+    assert m["jobs"] == 3  # all at once: what status divides the time left by
 
 
 @pytest.mark.slow

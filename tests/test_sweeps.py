@@ -620,6 +620,59 @@ def test_status_of_50_jobs_reads_files_only_and_is_fast(tmp_path):
     assert out[-2].startswith("[status] about 15 min left (30 jobs to go, 2 at a time; 60 s a job"), out[-2]
 
 
+def _status_sweep(folder: Path, jobs: dict, parallel: int = 1) -> list[str]:
+    """A hand-made sweep folder, ``jobs`` {(column, seed): ("done", wall s) | ("running", elapsed s) | ("not started",
+    None)} (a running job's pid file names this test's own process, alive), and ``status``'s lines."""
+    from sweeps.folders import write_pid_file
+    from sweeps.status import status_lines
+
+    folder.mkdir()
+    cols = list(dict.fromkeys(c for c, _ in jobs))
+    (folder / "sweep.json").write_text(json.dumps({
+        "name": "t", "dataset": "d", "profile": "cpu", "jobs": parallel, "columns": [{"column": c} for c in cols],
+        "expected": [{"column": c, "seed": s} for c, s in jobs]}))
+    for n, ((c, s), (state, seconds)) in enumerate(jobs.items()):
+        if state == "not started":
+            continue
+        d = folder / f"{n}_{c}_s{s}"
+        (d / ".hydra").mkdir(parents=True)
+        (d / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump([f"experiment=cols/{c}", f"seed={s}"]))
+        if state == "done":
+            (d / "metrics.json").write_text(json.dumps({"status": "ok", "wall_time_s": seconds}))
+        else:
+            info = json.loads(write_pid_file(d).read_text())
+            (d / "job.pid").write_text(json.dumps({**info, "started": time.time() - seconds}))
+    return status_lines(folder)
+
+
+def test_status_time_left_of_a_running_job_of_a_column_with_no_done_job_is_unknown(tmp_path):
+    """A 15-minute autoencoder running for 5 min beside 40-s supervised jobs: its time left is not the others' mean
+    less what it has run (0 s), it is unknown, and the total says it is partial, leaving that job out."""
+    out = _status_sweep(tmp_path / "a", {("supervised", 0): ("done", 40.0), ("supervised", 1): ("running", 20.0),
+                                         ("autoencoder", 0): ("running", 300.0),
+                                         ("autoencoder", 1): ("not started", None)})
+    ae = next(x for x in out if x.lstrip().startswith("autoencoder seed 0"))
+    assert "running     for 5 min (pid" in ae and "time left unknown" in ae, ae
+    sup = next(x for x in out if x.lstrip().startswith("supervised seed 1"))
+    assert "about 20 s left" in sup, sup
+    # known: supervised seed 1 (40 - 20 s) + autoencoder seed 1, not started (the mean of the done jobs: 40 s)
+    assert out[-1] == ("[status] about 60 s left, partial (3 jobs to go, 1 at a time; 40 s a job on average over 1 "
+                       "done; not counting 1 running job of a column with no job done yet (autoencoder): time left "
+                       "unknown)"), out[-1]
+    # every job to go is such a running job: no number at all
+    out = _status_sweep(tmp_path / "b", {("supervised", 0): ("done", 60.0), ("autoencoder", 0): ("running", 300.0),
+                                         ("vae", 0): ("running", 10.0)}, parallel=2)
+    assert out[-1].startswith("[status] time left unknown (2 jobs to go, 2 at a time; 60 s a job on average over 1 "
+                              "done; not counting 2 running jobs of a column with no job done yet (autoencoder, "
+                              "vae)"), out[-1]
+    # once its column has a done job, the running one takes that column's mean (not the overall one)
+    out = _status_sweep(tmp_path / "c", {("supervised", 0): ("done", 60.0), ("autoencoder", 0): ("done", 900.0),
+                                         ("autoencoder", 1): ("running", 300.0)})
+    assert "about 10 min left" in next(x for x in out if x.lstrip().startswith("autoencoder seed 1"))
+    assert out[-1].startswith("[status] about 10 min left (1 job to go, 1 at a time; 480 s a job on average over "
+                              "2 done)"), out[-1]
+
+
 def test_config_diff_treats_an_added_null_key_as_no_change():
     from sweeps.run import config_diff
     old = {"lr": 0.001, "priors": {"weights": {"temporal": 1.0}}}
