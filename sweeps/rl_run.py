@@ -63,30 +63,45 @@ from sweeps.status import eta_line
 
 OPTIONS = ("seeds", "columns", "total_steps", "reuse", "profile", "jobs", "data_root", "sweep_dir", "rerun",
            "dry_run")
-STOP_GRACE_S = 10.0
+STOP_GRACE_S = 20.0  # longer than sweeps.run's own (10 s): stage 1's sweeps.run ends its jobs before it could be killed
 _children: dict[int, subprocess.Popen] = {}  # the running srl-rl jobs and stage 1 (each its own process group)
 _stopping = threading.Event()
 
 
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+        return True
+    except (ProcessLookupError, PermissionError):
+        return False
 
 
 def _stop_children(grace: float = STOP_GRACE_S) -> None:
     """SIGTERM to every child's process group (an srl-rl job and its env processes; stage 1's sweeps.run, which
-    stops its own jobs), SIGKILL to what is left after ``grace`` seconds."""
+    stops its own jobs), also to a job registered while stopping; SIGKILL to the groups with a process left after
+    ``grace`` seconds. A child is gone when it has exited (reaped here or by its job's thread) and its group is
+    empty."""
     _stopping.set()
-    procs = list(_children.values())
-    for sig in (signal.SIGTERM, signal.SIGKILL):
-        for p in procs:
-            if p.poll() is None:
+    signalled: dict[int, subprocess.Popen] = {}
+    t0 = time.time()
+    while True:
+        for pid, p in list(_children.items()):
+            if pid not in signalled:
+                signalled[pid] = p
                 try:
-                    os.killpg(p.pid, sig)
+                    os.killpg(pid, signal.SIGTERM)
                 except ProcessLookupError:
                     pass
-        t0 = time.time()
-        while time.time() - t0 < grace and any(p.poll() is None for p in procs):
-            time.sleep(0.1)
-        if all(p.poll() is not None for p in procs):
+        if all(p.poll() is not None and not _group_alive(pid) for pid, p in signalled.items()):
             return
+        if time.time() - t0 > grace:
+            break
+        time.sleep(0.1)
+    for pid in signalled:
+        try:
+            os.killpg(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
 
 
 def say(msg: str) -> None:
@@ -206,6 +221,11 @@ def run_job(job: dict, i: int, n: int) -> str:
                                 env=dict(os.environ, PYTHONUNBUFFERED="1"))
         _children[proc.pid] = proc
         write_pid_file(out, proc.pid)
+        if _stopping.is_set():  # the sweep began to stop while this job was being started: it does not run on
+            try:
+                os.killpg(proc.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
         try:
             rc = proc.wait()
         finally:

@@ -1,15 +1,18 @@
 """The RL table sweep (``python -m sweeps.run rl_table2``, ``sweeps/rl_run.py``) through the real CLI: the dry
 run's job list and manifest, a bad ``reuse=`` refused with one line, a failing job listed (exit 1), and the
 smoke RL sweep end to end (stage 1 trains the learned column's representation, then the srl-rl jobs, the
-collected CSV and the learning-curve figure), then a second sweep reusing its representations."""
+collected CSV and the learning-curve figure), then a second sweep reusing its representations; SIGTERM to a
+running RL sweep ends every process of it."""
 
 from __future__ import annotations
 
 import csv
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -176,3 +179,115 @@ def test_the_sweep_side_imports_no_torch():
             "heavy = {'torch', 'lightning', 'stable_baselines3'} & set(sys.modules); assert not heavy, heavy")
     p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
+
+
+def _procs() -> dict[int, tuple[int, int, int]]:
+    """{pid: (ppid, process group, session)} of every live process (from /proc; zombies left out)."""
+    out = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if fields[0] not in ("Z", "X"):
+            out[int(stat.parent.name)] = (int(fields[1]), int(fields[2]), int(fields[3]))
+    return out
+
+
+def _tree(root: int) -> set[int]:
+    procs, out, todo = _procs(), set(), [root]
+    while todo:
+        parent = todo.pop()
+        for pid, (ppid, _, _) in procs.items():
+            if ppid == parent and pid not in out:
+                out.add(pid)
+                todo.append(pid)
+    return out
+
+
+def _sessions(pids: set[int]) -> set[int]:
+    procs = _procs()
+    return {procs[p][2] for p in pids if p in procs}
+
+
+def _stop_rl_sweep(args: list[str], sweep: Path, log: Path, ready) -> tuple[set[int], list[int]]:
+    """Start ``sweeps.run <args>`` in its own session, wait until ``ready(sweep)``, SIGTERM it; check it exits with
+    128 + 15 and that 3 s later nothing is left of the tree seen before the signal, of the sessions of that tree (the
+    sweep's own, each srl-rl job's, stage 1's multirun) or of any live ``job.pid``. Returns (tree, job.pid pids)."""
+    env = dict(os.environ, OMP_NUM_THREADS="1", WANDB_MODE="offline", PYTHONWARNINGS="ignore")
+    proc = subprocess.Popen([sys.executable, "-m", "sweeps.run", *args], cwd=ROOT, env=env, stdout=open(log, "w"),
+                            stderr=subprocess.STDOUT, start_new_session=True)  # noqa: SIM115
+    t0 = time.time()
+    while not ready(sweep):
+        assert proc.poll() is None and time.time() - t0 < 300, log.read_text()[-3000:]
+        time.sleep(0.1)
+    pids = [json.loads(f.read_text())["pid"] for f in sweep.glob("**/job.pid")]
+    tree = _tree(proc.pid)
+    sessions = _sessions(tree) | {proc.pid}
+    assert set(pids) <= tree, (pids, tree)
+    os.kill(proc.pid, signal.SIGTERM)
+    assert proc.wait(timeout=60) == 128 + signal.SIGTERM, log.read_text()[-3000:]
+    time.sleep(3)
+    left = {p: v for p, v in _procs().items() if p in tree or p in pids or v[2] in sessions}
+    assert not left, f"processes of the sweep alive 3 s after it exited: {left}"
+    out = log.read_text()
+    assert "[rl-sweep] SIGTERM: stopping every job" in out and "[rl-sweep] stopped by SIGTERM" in out, out[-3000:]
+    assert json.loads((sweep / "sweep.json").read_text())["stopped"] == "SIGTERM"
+    return tree, pids
+
+
+def _two_jobs(tmp_path: Path) -> Path:
+    definition = tmp_path / "long_rl.yaml"
+    definition.write_text(yaml.safe_dump({
+        "name": "long_rl", "kind": "rl", "env": "static_button_distractors", "total_steps": 10**6, "seeds": [0],
+        "columns": [{"column": "ground_truth", "obs": "ground_truth"}, {"column": "random", "obs": "random"}],
+        "overrides": TINY}))
+    return definition
+
+
+@pytest.mark.parametrize("moment", ["starting", pytest.param("training", marks=pytest.mark.slow)])
+def test_sigterm_ends_every_process_of_an_rl_sweep(moment, tmp_path):
+    """SIGTERM while its two srl-rl jobs (each in its own session) start (``starting``: their job.pid written, the
+    interpreters importing) or train (``training``: PPO's first rollouts logged, the SubprocVecEnv workers up;
+    about a minute on 2 cores, slow): every process of the sweep is gone 3 s after it exits, and each job's folder
+    records the interruption."""
+    sweep = tmp_path / "sweep"
+    jobs = [sweep / "0_ground_truth_s0", sweep / "1_random_s0"]
+    if moment == "starting":
+        def ready(_):
+            return all((d / "job.pid").is_file() for d in jobs)
+    else:
+        def ready(_):
+            return all((d / "logs" / "progress.csv").is_file() and (d / "job.pid").is_file() for d in jobs)
+    tree, pids = _stop_rl_sweep([str(_two_jobs(tmp_path)), "jobs=2", f"sweep_dir={sweep}"], sweep,
+                                tmp_path / "sweep.log", ready)
+    assert len(pids) == 2
+    if moment == "training":
+        assert len(tree) > 2 + 2 * 2  # the jobs, their env workers (and multiprocessing's helpers)
+    for d in jobs:
+        rl = json.loads((d / "rl.json").read_text())
+        assert rl["status"] == "interrupted" and "restarts from step 0" in rl["error"], rl
+        assert not (d / "job.pid").exists()
+
+
+def test_sigterm_during_stage_1_ends_the_representations_sweep_too(data_root, tiny_button_dir, tmp_path):
+    """SIGTERM while stage 1 (``sweeps.run smoke`` into ``<sweep>/representations``, its own session, whose
+    multirun and jobs have sessions of their own) trains: the same, down to stage 1's jobs, which record
+    themselves as interrupted; no srl-rl job was started. (About 20 s on 2 cores.)"""
+    definition = tmp_path / "learned_rl.yaml"
+    definition.write_text(yaml.safe_dump({
+        "name": "learned_rl", "kind": "rl", "env": "static_button_distractors", "total_steps": 256, "seeds": [0],
+        "representations": {"sweep": "smoke", "overrides": ["epochs=50"]},  # stage 1 trains long enough to stop
+        "columns": [{"column": "priors5", "obs": "learned", "train": "priors5_freeze3"}], "overrides": TINY}))
+    sweep = tmp_path / "sweep"
+
+    def ready(_):
+        return any((d / "job.pid").is_file() and (d / "checkpoints" / "last.ckpt").is_file()
+                   for d in (sweep / "representations").glob("*_s0"))
+
+    _stop_rl_sweep([str(definition), f"data_root={data_root}", f"sweep_dir={sweep}"], sweep, tmp_path / "sweep.log",
+                   ready)
+    states = {d.name: json.loads((d / "metrics.json").read_text())["status"]
+              for d in (sweep / "representations").glob("*_s0") if (d / "metrics.json").is_file()}
+    assert "interrupted" in states.values(), states
+    assert not list(sweep.glob("*_s0/rl.json"))
