@@ -52,6 +52,10 @@ class JobInterrupted(BaseException):
 
 
 def _interrupt(signum, _frame):
+    # once: the signals that follow (the sweep signals a job by its process group, its job.pid, submitit's
+    # controller) must not cut its interruption record short
+    for s in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(s, signal.SIG_IGN)
     raise JobInterrupted(signum)
 
 

@@ -36,8 +36,8 @@ Order of work: generate the dataset when missing (``srl-generate``, in this proc
 ``results.csv`` and ``results.md``. Exit status 1 when any expected job is missing or failed.
 
 SIGTERM or SIGINT (Ctrl-C) stops every job of the sweep within seconds (each keeps its last checkpoint, and
-records ``"status": "interrupted"``); the exit status is then 128 + the signal's number. Run the same command
-again to resume.
+records ``"status": "interrupted"``; with launcher=slurm or local its submitted jobs are cancelled through
+submitit); the exit status is then 128 + the signal's number. Run the same command again to resume.
 """
 
 from __future__ import annotations
@@ -265,15 +265,85 @@ def _group_alive(pgid: int) -> bool:
         return False
 
 
-def stop_jobs(proc: subprocess.Popen | None, sweep_dir: Path, grace: float = STOP_GRACE_S) -> float:
+def submitted_jobs(sweep_dir: Path, since: float | None = None) -> list[str]:
+    """The ids of the jobs submitit submitted into ``<sweep dir>/.submitit`` (since ``since``, epoch seconds:
+    this launch's, not an earlier run's) that have no result yet: queued or running. submitit names each job's
+    folder and pickles by its id (``<id>/<id>_submitted.pkl``, ``<id>_<task>_result.pkl`` once it returned): a Slurm
+    job id (``<array id>_<index>`` in an array), or, with the local executor, the pid of the job's controller."""
+    ids = []
+    for pkl in sorted((sweep_dir / ".submitit").glob("*/*_submitted.pkl")):
+        job_id = pkl.name[: -len("_submitted.pkl")]
+        try:
+            recent = since is None or pkl.stat().st_mtime >= since - 1.0
+        except OSError:
+            continue
+        if recent and pkl.parent.name == job_id and not list(pkl.parent.glob(f"{job_id}_*_result.pkl")):
+            ids.append(job_id)
+    return ids
+
+
+def _local_controller(job_id: str, sweep_dir: Path) -> int | None:
+    """The pid of a live submitit local-executor controller of this sweep (its job id), else None (gone, or the
+    pid is another process's now)."""
+    try:
+        cmdline = Path(f"/proc/{int(job_id)}/cmdline").read_bytes().decode(errors="replace").split("\0")
+    except (ValueError, OSError):
+        return None
+    return int(job_id) if "submitit.local._local" in cmdline and str(sweep_dir) in " ".join(cmdline) else None
+
+
+def cancel_submitted(sweep_dir: Path, launcher: str, since: float | None = None) -> list[int]:
+    """Cancel the jobs a submitit launcher submitted and that have not returned (:func:`submitted_jobs`):
+    ``slurm``: ``scancel`` through submitit (``SlurmJob.cancel``: Slurm drops the queued ones and sends SIGTERM to
+    the running ones, whose ``sweeps.job`` records the interruption); ``local``: SIGTERM to each job's controller
+    (it passes the signal to its job). Returns the local controllers' pids, for the caller to wait for."""
+    if launcher not in ("slurm", "local"):
+        return []
+    ids = submitted_jobs(sweep_dir, since)
+    if launcher == "slurm":
+        if ids:
+            from submitit import (
+                SlurmJob,  # lazy: submitit, only when a launcher=slurm sweep is stopped
+            )
+
+            print(f"[sweep] cancelling {len(ids)} Slurm job(s): scancel {' '.join(ids)}", flush=True)
+            for job_id in ids:
+                SlurmJob(folder=sweep_dir / ".submitit" / "%j", job_id=job_id).cancel(check=False)
+        return []
+    pids = [pid for pid in (_local_controller(i, sweep_dir) for i in ids) if pid is not None]
+    for pid in pids:
+        try:
+            os.kill(pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+    return pids
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:  # a zombie (exited, its parent not told yet) is gone
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except OSError:
+        return True
+
+
+def stop_jobs(proc: subprocess.Popen | None, sweep_dir: Path, grace: float = STOP_GRACE_S, launcher: str = "joblib",
+              since: float | None = None) -> float:
     """End every process of the sweep: SIGTERM to the multirun's process group (its own session: the launcher
-    and its joblib workers) and to every job named by a live ``job.pid`` (a job records itself as interrupted and
-    exits; its last.ckpt, written at the end of each epoch, is kept); SIGKILL whatever is left after
+    and its joblib workers or submitit's local jobs), to every job named by a live ``job.pid`` (a job records
+    itself as interrupted and exits; its last.ckpt, written at the end of each epoch, is kept), also one that
+    writes its ``job.pid`` while the others stop (a job that was starting), and, with a submitit launcher, cancel
+    its submitted jobs (:func:`cancel_submitted`: ``scancel`` on Slurm); SIGKILL whatever is left here after
     ``grace`` seconds. Returns the seconds it took."""
     t0 = time.time()
     pgid = proc.pid if proc is not None else None
-    pids = _job_pids(sweep_dir)
-    for pid in pids:
+    signalled = set(_job_pids(sweep_dir))
+    for pid in signalled:
         try:
             os.kill(pid, signal.SIGTERM)
         except ProcessLookupError:
@@ -283,14 +353,22 @@ def stop_jobs(proc: subprocess.Popen | None, sweep_dir: Path, grace: float = STO
             os.killpg(pgid, signal.SIGTERM)
         except ProcessLookupError:
             pass
+    controllers = cancel_submitted(sweep_dir, launcher, since)
     while time.time() - t0 < grace:
         if proc is not None:
             proc.poll()
-        if not (pgid is not None and _group_alive(pgid)) and not _job_pids(sweep_dir):
+        pids = _job_pids(sweep_dir)
+        for pid in set(pids) - signalled:  # started meanwhile (e.g. a submitit job that was starting)
+            signalled.add(pid)
+            try:
+                os.kill(pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+        if not (pgid is not None and _group_alive(pgid)) and not pids and not any(map(_alive, controllers)):
             break
         time.sleep(0.1)
     else:
-        for pid in _job_pids(sweep_dir):
+        for pid in [*_job_pids(sweep_dir), *filter(_alive, controllers)]:
             try:
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
@@ -504,7 +582,7 @@ def sweep(argv: list[str] | None = None) -> int:
         print(f"\n[sweep] {e}: stopping every job of the sweep (each keeps its last checkpoint)", flush=True)
         if proc is not None and proc.stdout is not None:  # keep draining the jobs' output while they stop
             threading.Thread(target=lambda: [sys.stdout.write(x) for x in proc.stdout], daemon=True).start()
-        took = stop_jobs(proc, sweep_dir)
+        took = stop_jobs(proc, sweep_dir, launcher=launcher, since=t0)
         stop.set()
         manifest.update(finished=datetime.now().isoformat(timespec="seconds"), returncode=None, stopped=str(e),
                         wall_time_s=round(time.time() - t0, 1))

@@ -1,13 +1,16 @@
 """Scale-out exercised on this machine: a sweep submitted through submitit (its local executor, the Slurm
-path's submission code) and one srl-train job on 2 CPU processes with DDP (gloo)."""
+path's submission code), stopped by SIGTERM, its Slurm jobs' cancellation, and one srl-train job on 2 CPU processes
+with DDP (gloo)."""
 
 from __future__ import annotations
 
 import csv
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -68,6 +71,100 @@ def test_sweep_through_submitit_local_executor(data_root, tiny_button_dir, tmp_p
     assert "2/2 jobs ok" in md and "None: every expected job wrote an ok metrics.json." in md
     knn = next(line for line in md.splitlines() if line.startswith("| KNN-MSE |"))
     assert knn.count("(1) · paper") == 2
+
+
+def _procs() -> dict[int, tuple[int, int]]:
+    """{pid: (ppid, session)} of every live process (from /proc; zombies left out)."""
+    out = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if fields[0] not in ("Z", "X"):
+            out[int(stat.parent.name)] = (int(fields[1]), int(fields[3]))
+    return out
+
+
+def _tree(root: int) -> set[int]:
+    procs, out, todo = _procs(), set(), [root]
+    while todo:
+        parent = todo.pop()
+        new = {p for p, (ppid, _) in procs.items() if ppid == parent} - out
+        out |= new
+        todo += new
+    return out
+
+
+@pytest.mark.slow
+def test_sigterm_cancels_the_jobs_of_a_submitit_local_sweep(data_root, tiny_button_dir, tmp_path):
+    """SIGTERM to ``sweeps.run ... launcher=local`` while its submitit jobs run: exit 128 + 15; 3 s later nothing is
+    left of the sweep (its tree and sessions, submitit's controllers named by ``.submitit/<pid>``, every job.pid);
+    every job folder records ``"status": "interrupted"`` (a job still starting, which submitit's own SIGTERM handler
+    lets through, is signalled again once it writes its job.pid) and ``status`` says so. (About 40 s on 2 cores.)"""
+    from sweeps.folders import job_state
+
+    sweep = tmp_path / "sweep"
+    log = tmp_path / "sweep.log"
+    proc = subprocess.Popen([sys.executable, "-m", "sweeps.run", "smoke", "columns=priors5_freeze3,supervised",
+                             "launcher=local", f"data_root={data_root}", f"sweep_dir={sweep}", "epochs=500"], cwd=ROOT,
+                            env=_env(), stdout=open(log, "w"), stderr=subprocess.STDOUT,  # noqa: SIM115
+                            start_new_session=True)
+    t0 = time.time()
+    while not any((d / "job.pid").is_file() and (d / "checkpoints" / "last.ckpt").is_file()
+                  for d in sweep.glob("*_s0")):  # a job trains
+        assert proc.poll() is None and time.time() - t0 < 300, log.read_text()[-3000:]
+        time.sleep(0.1)
+    controllers = [int(d.name) for d in (sweep / ".submitit").iterdir() if d.name.isdigit()]
+    assert len(controllers) == 2  # the local executor's job ids: its controllers' pids
+    tree = _tree(proc.pid)
+    assert set(controllers) <= tree
+    procs = _procs()
+    sessions = {procs[p][1] for p in tree if p in procs} | {proc.pid}
+    os.kill(proc.pid, signal.SIGTERM)
+    assert proc.wait(timeout=60) == 128 + signal.SIGTERM, log.read_text()[-3000:]
+    pids = {json.loads(f.read_text())["pid"] for f in sweep.glob("*/job.pid")}
+    time.sleep(3)
+    left = {p: v for p, v in _procs().items() if p in tree or p in pids or v[1] in sessions}
+    assert not left, f"processes of the sweep alive 3 s after it exited: {left}"
+    out = log.read_text()
+    assert "[sweep] SIGTERM: stopping every job" in out and "[sweep] stopped by SIGTERM" in out, out[-3000:]
+    jobs = sorted(sweep.glob("*_s0"))
+    assert jobs, out[-3000:]
+    for d in jobs:
+        record = json.loads((d / "metrics.json").read_text())
+        assert record["status"] == "interrupted" and record["signal"] == "SIGTERM", (d.name, record)
+        assert job_state(d)["state"] == "interrupted" and not (d / "job.pid").exists()
+    status = subprocess.run([sys.executable, "-m", "sweeps.run", "status", f"sweep_dir={sweep}"], cwd=ROOT,
+                            env=_env(), capture_output=True, text=True, timeout=60)
+    assert status.stdout.count("interrupted by SIGTERM") == len(jobs), status.stdout
+
+
+def test_a_stopped_slurm_sweep_scancels_its_unfinished_jobs(tmp_path, monkeypatch):
+    """``cancel_submitted`` on a submitit folder as a Slurm array leaves it (``.submitit/<array>_<i>/``): submitit's
+    ``SlurmJob.cancel`` runs ``scancel <id>`` for each job of this launch that has no result pickle (queued or
+    running), not for a finished one nor for an earlier launch's. No Slurm here: ``scancel`` is a stand-in script
+    on PATH that records its arguments."""
+    from sweeps.run import cancel_submitted, submitted_jobs
+
+    sub = tmp_path / ".submitit"
+    for job_id, done in (("4242_0", False), ("4242_1", True), ("4242_2", False), ("17_0", False)):
+        (sub / job_id).mkdir(parents=True)
+        (sub / job_id / f"{job_id}_submitted.pkl").write_bytes(b"x")
+        if done:
+            (sub / job_id / f"{job_id}_0_result.pkl").write_bytes(b"x")
+    since = time.time()
+    os.utime(sub / "17_0" / "17_0_submitted.pkl", (since - 3600, since - 3600))  # an earlier launch's
+    assert submitted_jobs(tmp_path, since) == ["4242_0", "4242_2"]
+    assert submitted_jobs(tmp_path) == ["17_0", "4242_0", "4242_2"]
+    bin_dir, calls = tmp_path / "bin", tmp_path / "scancel.calls"
+    bin_dir.mkdir()
+    (bin_dir / "scancel").write_text(f'#!/bin/sh\necho "$@" >> {calls}\n')
+    (bin_dir / "scancel").chmod(0o755)
+    monkeypatch.setenv("PATH", f"{bin_dir}{os.pathsep}{os.environ['PATH']}")
+    assert cancel_submitted(tmp_path, "slurm", since) == []
+    assert calls.read_text().splitlines() == ["4242_0", "4242_2"]
+    assert cancel_submitted(tmp_path, "joblib", since) == [] and len(calls.read_text().splitlines()) == 2
 
 
 # ------------------------------------------------------------------------------------------ DDP
