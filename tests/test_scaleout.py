@@ -69,7 +69,9 @@ def test_sweep_through_submitit_local_executor(data_root, tiny_button_dir, tmp_p
         assert json.loads((sweep / job / "metrics.json").read_text())["status"] == "ok"
     md = (sweep / "results.md").read_text()
     assert "2/2 jobs ok" in md and "None: every expected job wrote an ok metrics.json." in md
-    knn = next(line for line in md.splitlines() if line.startswith("| KNN-MSE |"))
+    # the paper's values sit beside the training split's cells (the validation table comes first, without them)
+    train = md.split("## Training split", 1)[1]
+    knn = next(line for line in train.splitlines() if line.startswith("| KNN-MSE |"))
     assert knn.count("(1) · paper") == 2
 
 
