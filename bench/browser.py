@@ -209,14 +209,16 @@ VIEWER_READY = ("(function(){var s=document.getElementById('viewer-status');"
                 "text: s.textContent, load_ms: Number(s.getAttribute('data-load-ms')), "
                 "selftest_ms: Number(s.getAttribute('data-selftest-ms')), "
                 "marks: JSON.parse(s.getAttribute('data-marks') || '{}'), "
-                "frame_pixel: s.getAttribute('data-frame-pixel')} : null})()")
+                "frame_pixel: s.getAttribute('data-frame-pixel'), "
+                "traverse: JSON.parse(s.getAttribute('data-traverse') || 'null')} : null})()")
 
 
 def open_viewer(path: str | Path, screenshot: str | Path | None = None, selftest: bool = True, point: int = 0,
                 timeout: float = 60.0, **kw) -> dict:
     """Open ``viewer.html`` (:mod:`srl.report.viewer`) in a fresh headless Chromium; with ``selftest`` the page hovers
-    and selects its point number ``point`` itself (``#selftest&point=i``). Returns the page's status ({state, text,
-    load_ms (performance.now() at ready: from navigation, real time), selftest_ms, marks, frame_pixel}), the
+    and selects its point number ``point`` itself (``#selftest&point=i``) and moves its first traversal slider from
+    low to high. Returns the page's status ({state, text, load_ms (performance.now() at ready: from navigation, real
+    time), selftest_ms, marks, frame_pixel, traverse: the decoded and nearest frames before and after}), the
     errors, the remote requests, the wall and CPU seconds; ``screenshot``: a PNG of the page once ready."""
     url = Path(path).resolve().as_uri() + (f"#selftest&point={point}" if selftest else "")
     with Chromium(**kw) as b:

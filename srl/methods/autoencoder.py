@@ -30,6 +30,9 @@ class AutoencoderModule(EncoderModule):
         size = int(self.hparams.image_size)
         self.register_buffer("pixel_weight", torch.ones(3, size, size) if pixel_weighting else None)
 
+    def state_decoder(self):
+        return self.dae.decoder, 0, int(self.hparams.state_dim)
+
     def set_pixel_weight(self, weight) -> None:
         self.pixel_weight = torch.as_tensor(weight, dtype=torch.float32, device=self.device)
 

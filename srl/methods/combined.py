@@ -12,6 +12,7 @@ from omegaconf import OmegaConf
 from srl.methods.encoder import EncoderModule
 from srl.methods.registry import Method, register_method
 from srl.priors import PRIORS, HeadContext, PairContext, PriorSettings, StepStates, build_pairs
+from srl.priors.decoder import ConvDecoder
 
 __all__ = ["PriorsModule"]
 
@@ -75,6 +76,16 @@ class PriorsModule(EncoderModule):
         """The learnt head of the prior ``name``, or None."""
         key = _head_key(name)
         return self.prior_heads[key] if key in self.prior_heads else None
+
+    def state_decoder(self):
+        """The first enabled loss whose head is a :class:`ConvDecoder` (the reconstruction), on its slice of the state
+        (``priors.split``) or all of it."""
+        for name in PRIORS:
+            head = self.head(name) if self.weights.get(name) else None
+            if isinstance(head, ConvDecoder):
+                start, stop = self.slices.get(name, (0, int(self.hparams.state_dim)))
+                return head, int(start), int(stop)
+        return None
 
     def batch_pairs(self, batch) -> dict[str, torch.Tensor]:
         """Index pairs of every pair set the enabled priors read, for one batch of transitions (tensor ops only)."""

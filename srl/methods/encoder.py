@@ -55,6 +55,12 @@ class EncoderModule(L.LightningModule):
         return preprocess(frames_uint8.to(self.device), mode=self.hparams.normalize,
                           channels_last=bool(self.hparams.channels_last) and frames_uint8.ndim == 4)
 
+    def state_decoder(self) -> tuple[torch.nn.Module, int, int] | None:
+        """(decoder, start, stop): the learnt decoder of state dimensions ``start:stop`` to a frame (normalised as
+        :meth:`prepare`), or None: what ``viewer.html``'s latent traversal decodes
+        (:mod:`srl.report.decoder_export`)."""
+        return None
+
     def encode_batch(self, batch: dict) -> torch.Tensor:
         """The states of a frames batch (``frames`` + the dataset indices in ``index``): from the frozen-prefix cache
         where there is one, else through the whole encoder."""

@@ -25,6 +25,9 @@ class VAEModule(EncoderModule):
         self.save_hyperparameters()
         self.decoder = ConvDecoder(self.hparams.state_dim, self.hparams.image_size)
 
+    def state_decoder(self):
+        return self.decoder, 0, int(self.hparams.state_dim)
+
     def gaussian(self, frames_uint8: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(μ, log σ²) of the frames' states."""
         h = super().encode(frames_uint8)

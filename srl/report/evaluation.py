@@ -16,7 +16,7 @@ which calls :func:`evaluate_module` at its end.  Writes into the run folder:
   and for the autoencoder ``plots/reconstructions.png`` (validation frames and their reconstructions);
 - ``viewer.html`` (``viewer=True``; ``callbacks.viewer=false`` turns it off for a training run, ``--no-viewer`` for
   ``srl-evaluate``): the interactive state-space viewer of all frames (:mod:`srl.report.viewer`), one self-contained
-  file.
+  file, with the run's decoder (if it has one) for the latent traversal.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ from srl.backbones import IMAGENET_MEAN, IMAGENET_STD
 from srl.metrics.reference_offset import reference_offset
 from srl.metrics.scores import all_metrics, knn_indices
 from srl.priors.pairs import at_reference
+from srl.report.decoder_export import module_decoder
 from srl.report.loggers import log_figure
 from srl.report.plots import neighbour_grid_figure, reconstruction_figure, state_space_figure
 from srl.report.viewer import write_viewer
@@ -58,8 +59,10 @@ def encode_frames(module, dm, which: str = "all") -> np.ndarray:
 
 
 def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bool = True,
-                    figures: bool = True, title: str = "", loggers=(), viewer: bool = True) -> dict:
-    """Metrics + figures for ``states`` (one row per frame of ``dm``'s dataset, in order).
+                    figures: bool = True, title: str = "", loggers=(), viewer: bool = True,
+                    decoder: dict | None = None) -> dict:
+    """Metrics + figures for ``states`` (one row per frame of ``dm``'s dataset, in order); ``decoder``: the run's
+    decoder exported for the viewer's latent traversal (:func:`srl.report.decoder_export.module_decoder`).
 
     NIEQA is skipped for states of more than ``NIEQA_MAX_DIM`` dimensions (the raw-pixel baseline): ASIM
     between a 10-point neighbourhood and a 768-d configuration is degenerate (any configuration fits) and
@@ -105,7 +108,8 @@ def evaluate_states(states: np.ndarray, dm, out_dir: Path, k: int = 5, nieqa: bo
         write_viewer(out_dir / "viewer.html", states, gt, reward, ep, dm.data.frames, step=a.get("step"),
                      val_mask=np.isin(np.arange(len(gt)), va), k=k,
                      title=f"{dm.meta.get('name', 'dataset')}: {title or 'learned states'}",
-                     gt_names=dm.meta.get("state_names"))
+                     gt_names=dm.meta.get("state_names"), reward_meaning=dm.meta.get("reward_meaning"),
+                     decoder=decoder)
     flat = {f"eval/{split}/{k_}": v for split in ("val", "train", "all") for k_, v in metrics[split].items()
             if isinstance(v, (int, float)) and np.isfinite(v)}
     for logger in loggers:  # TensorBoard: with the config as hyper-parameters (HParams view)
@@ -121,8 +125,9 @@ def evaluate_module(module, dm, out_dir: Path, k: int = 5, nieqa: bool = True, f
     """``module=None`` evaluates the ground truth itself (the floor row)."""
     states = dm.arrays["state"].astype(np.float32) if module is None else encode_frames(module, dm)
     title = "ground truth" if module is None else getattr(module, "method", None) or type(module).__name__
+    decoder = module_decoder(module) if figures and viewer and module is not None else None
     metrics = evaluate_states(states, dm, out_dir, k=k, nieqa=nieqa, figures=figures, title=title, loggers=loggers,
-                              viewer=viewer)
+                              viewer=viewer, decoder=decoder)
     if figures and hasattr(module, "dae"):  # the autoencoder: does it reconstruct the robot?
         path = reconstructions(module, dm, Path(out_dir) / "plots" / "reconstructions.png")
         for logger in loggers:

@@ -32,10 +32,13 @@ shows the frames and highlights the neighbours.
 from __future__ import annotations
 
 import base64
+import functools
+import gzip
 import html
 import io
 import json
 import math
+import re
 import string
 from pathlib import Path
 
@@ -43,7 +46,7 @@ import numpy as np
 
 from srl.metrics.scores import knn_indices
 
-__all__ = ["viewer_html", "write_viewer", "subsample", "project"]
+__all__ = ["viewer_html", "write_viewer", "subsample", "project", "read_page", "pack_arrays", "unpack_arrays"]
 
 REWARD_COLORS = {-1.0: "#8c8c8c", 0.0: "#1f77b4", 1.0: "#d62728", 10.0: "#d62728"}  # as srl.report.plots
 OTHER_REWARD = "#2ca02c"
@@ -51,6 +54,9 @@ SEQUENCE_COLORS = ["#1f77b4", "#aec7e8", "#ff7f0e", "#ffbb78", "#2ca02c", "#98df
                    "#9467bd", "#c5b0d5", "#8c564b", "#c49c94", "#e377c2", "#f7b6d2", "#7f7f7f", "#c7c7c7",
                    "#bcbd22", "#dbdb8d", "#17becf", "#9edae5"]  # matplotlib's tab20, as srl.report.plots
 ATLAS_COLS = 64  # thumbnails per sprite-sheet row; a sheet holds ATLAS_COLS² of them
+MAX_SLIDERS = 32  # the latent traversal's sliders: one per state dimension, up to this many
+_JS_TYPES = {"<f4": "Float32Array", "<i4": "Int32Array", "<u2": "Uint16Array", "|u1": "Uint8Array",
+             "|i1": "Int8Array"}  # the dtypes pack_arrays writes (viewer.js reads them as these typed arrays)
 
 
 def positions_in_sequence(episode: np.ndarray) -> np.ndarray:
@@ -131,32 +137,34 @@ def _view_coords(x: np.ndarray, step: np.ndarray, mode: str) -> tuple[np.ndarray
     return coords, what, axes
 
 
-def _figure(learned: np.ndarray, gt: np.ndarray, axes_l: list[str], axes_g: list[str], titles: list[str],
-            colors: list[str]):
+def _figure(dim_l: int, dim_g: int, axes_l: list[str], axes_g: list[str], titles: list[str]) -> dict:
+    """The figure as plotly JSON with its point traces empty: the page fills traces 0 and 1 (the learned states, the
+    ground truth) from its arrays, so that no coordinate is written twice. 2-D views are SVG ``scatter`` (the gl3d
+    bundle has no ``scattergl``)."""
     import plotly.graph_objects as go  # lazy: plotly and PIL (slow imports), only when a viewer page is written
+    import plotly.io as pio
     from plotly.subplots import make_subplots
 
-    dims = [learned.shape[1], gt.shape[1]]
+    dims = [dim_l, dim_g]
     specs = [[{"type": "scene" if d == 3 else "xy"} for d in dims]]
     fig = make_subplots(rows=1, cols=2, specs=specs, subplot_titles=titles, horizontal_spacing=0.06)
-    for col, (c, axes) in enumerate(((learned, axes_l), (gt, axes_g)), start=1):
-        three = c.shape[1] == 3
-        scatter = go.Scatter3d if three else go.Scattergl
-        xyz = {"x": c[:, 0].astype(np.float32), "y": c[:, 1].astype(np.float32)}
-        if three:
-            xyz["z"] = c[:, 2].astype(np.float32)
-        fig.add_trace(scatter(mode="markers", hoverinfo="none", showlegend=False, **xyz,
-                              marker={"size": 2.5 if three else 4, "color": colors}), row=1, col=col)
+    for col, (three, axes) in enumerate(((dim_l == 3, axes_l), (dim_g == 3, axes_g)), start=1):
+        scatter = go.Scatter3d if three else go.Scatter
+        empty = {"x": [], "y": [], **({"z": []} if three else {})}
+        fig.add_trace(scatter(mode="markers", hoverinfo="none", showlegend=False, **empty,
+                              marker={"size": 2.5 if three else 4}), row=1, col=col)
         if three:
             fig.update_scenes(dict(xaxis_title=axes[0], yaxis_title=axes[1], zaxis_title=axes[2], aspectmode="data",
                                    camera={"eye": {"x": 1.45, "y": 1.45, "z": 0.9}}), row=1, col=col)
         else:
             fig.update_xaxes(title_text=axes[0], row=1, col=col)
             fig.update_yaxes(title_text=axes[1], row=1, col=col, scaleanchor=None)
-    # auxiliary traces, per view: 2/3 lines query -> neighbours, 4/5 query + neighbours, 6/7 point under the pointer
-    for kind in ("lines", "picked", "hover"):
-        for col, c in enumerate((learned, gt), start=1):
-            three = c.shape[1] == 3
+    # auxiliary traces, per view: 2/3 lines query -> neighbours, 4/5 query + neighbours, 6/7 point under the pointer;
+    # 8: the sliders' state (learned view only)
+    for kind in ("lines", "picked", "hover", "cursor"):
+        for col, three in enumerate((dim_l == 3, dim_g == 3), start=1):
+            if kind == "cursor" and col == 2:
+                continue
             scatter = go.Scatter3d if three else go.Scatter
             empty = {"x": [], "y": [], **({"z": []} if three else {})}
             if kind == "lines":
@@ -164,24 +172,97 @@ def _figure(learned: np.ndarray, gt: np.ndarray, axes_l: list[str], axes_g: list
             elif kind == "picked":
                 kw = {"mode": "markers", "marker": {"size": 9 if three else 10, "color": "#ffd400",
                                                     "line": {"color": "#000000", "width": 1}}}
-            else:
+            elif kind == "hover":
                 kw = {"mode": "markers", "marker": {"size": 8 if three else 12, "color": "#ff00ff", "opacity": 0.8}}
+            else:
+                kw = {"mode": "markers", "marker": {"size": 10 if three else 14, "color": "#00c8ff",
+                                                    "symbol": "diamond", "line": {"color": "#000000", "width": 1}}}
             fig.add_trace(scatter(hoverinfo="skip", showlegend=False, **empty, **kw), row=1, col=col)
     fig.update_layout(template="plotly_white", margin={"l": 10, "r": 10, "t": 40, "b": 10}, uirevision="keep",
                       hovermode="closest", dragmode="orbit" if 3 in dims else "zoom")
-    return fig
+    return json.loads(pio.to_json(fig))
+
+
+def _reward_labels(reward_meaning) -> dict[str, str]:
+    """``dataset.json``'s ``reward_meaning`` ({"<value>": text}) keyed as the page prints a reward (``f"{v:g}"``)."""
+    out = {}
+    for key, text in (reward_meaning or {}).items():
+        try:
+            out[f"{float(key):g}"] = str(text)
+        except ValueError:
+            continue
+    return out
+
+
+def _projection_matrix(x: np.ndarray, mode: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """(mean (d,), W (d, c)) with ``(x - mean) @ W`` the coordinates :func:`project` plots (None for a 1-D state,
+    plotted against the step): where the page draws the sliders' state in the learned view."""
+    d = x.shape[1]
+    if d == 1:
+        return None
+    if d <= 3:
+        return np.zeros(d), np.eye(d)
+    if mode == "first":
+        return np.zeros(d), np.eye(d)[:, :3]
+    mean = x.mean(axis=0)
+    _, _, vt = np.linalg.svd(x - mean, full_matrices=False)
+    return mean, vt[:3].T
+
+
+def pack_arrays(arrays: dict) -> tuple[dict, str]:
+    """({name: [byte offset, dtype, length]}, base64 of the gzip of the concatenated arrays, each at an offset that
+    is a multiple of 8): the page's binary data, unpacked by ``viewer.js`` (``unpack``) into typed arrays."""
+    parts, index, off = [], {}, 0
+    for name, a in arrays.items():
+        a = np.ascontiguousarray(a)
+        if a.dtype.str not in _JS_TYPES:
+            raise TypeError(f"pack_arrays: {name}: no typed array for {a.dtype}")
+        pad = (-off) % 8
+        parts.append(b"\0" * pad)
+        off += pad
+        index[name] = [off, a.dtype.str, int(a.size)]
+        parts.append(a.tobytes())
+        off += a.nbytes
+    return index, base64.b64encode(gzip.compress(b"".join(parts), 6, mtime=0)).decode("ascii")
+
+
+def unpack_arrays(index: dict, b64: str) -> dict[str, np.ndarray]:
+    """The inverse of :func:`pack_arrays` (flat arrays)."""
+    raw = gzip.decompress(base64.b64decode(b64))
+    return {name: np.frombuffer(raw, dtype=np.dtype(dt), count=n, offset=off) for name, (off, dt, n) in index.items()}
+
+
+def read_page(page: str) -> tuple[dict, dict[str, np.ndarray]]:
+    """(the page's JSON data, its arrays) from a ``viewer.html`` string (for tests and tools)."""
+    def block(name):
+        return re.search(rf'<script type="[^"]+" id="{name}">(.*?)</script>', page, re.S).group(1)
+
+    data = json.loads(block("viewer-data").replace("<\\/", "</"))
+    return data, unpack_arrays(data["arrays"], block("viewer-arrays"))
+
+
+@functools.lru_cache(maxsize=1)
+def plotly_bundle() -> tuple[str, int]:
+    """(base64 of the gzip of the vendored plotly.js gl3d bundle, its size in bytes): the page unzips it itself
+    (``DecompressionStream``), a third of the bytes of the inlined text."""
+    raw = PLOTLY_JS.read_bytes()
+    return base64.b64encode(gzip.compress(raw, 9, mtime=0)).decode("ascii"), len(raw)
 
 
 def viewer_html(states, ground_truth, reward, episode, frames, *, step=None, val_mask=None, k: int = 5,
                 title: str = "", gt_names=None, projection: str = "components", max_points: int = 20000,
-                max_thumbs: int = 6000, thumb_size: int = 64, jpeg_quality: int = 80, info: dict | None = None) -> str:
+                max_thumbs: int = 3000, thumb_size: int = 64, jpeg_quality: int = 80, reward_meaning=None,
+                decoder: dict | None = None, info: dict | None = None) -> str:
     """The page (module docstring) as one HTML string.
 
     ``states`` (N, d) learned states, ``ground_truth`` (N, D), ``reward`` (N,), ``episode`` (N,), ``frames``
     (N, H, W, 3) uint8 (a memory map is fine: only the embedded frames are read); ``step`` (N,) the step within
     the sequence (default: the position in it); ``val_mask`` (N,) bool, the validation frames; ``k``: the
-    neighbours highlighted (as the KNN-MSE's k); ``gt_names``: the ground-truth axes' names. ``info``, when
-    given, is filled with what was embedded (counts, strides, projection)."""
+    neighbours highlighted (as the KNN-MSE's k); ``gt_names``: the ground-truth axes' names; ``reward_meaning``:
+    ``dataset.json``'s ({"<value>": text}), the legend's labels; ``decoder``: the run's decoder
+    (:func:`srl.report.decoder_export.export_decoder`), for the latent traversal (without one the traversal shows
+    the nearest frame). ``info``, when given, is filled with what was embedded (counts, strides, projection) and
+    the bytes of each part of the page."""
     states = np.asarray(states, dtype=np.float64)
     gt = np.asarray(ground_truth, dtype=np.float64)
     if gt.ndim == 1:
@@ -197,6 +278,7 @@ def viewer_html(states, ground_truth, reward, episode, frames, *, step=None, val
         raise ValueError(f"need at least 2 frames, got {n}")
     step = positions_in_sequence(episode) if step is None else np.asarray(step).reshape(-1)
     gt_names = list(gt_names) if gt_names is not None else [f"gt{i + 1}" for i in range(gt.shape[1])]
+    d = states.shape[1]
 
     keep, stride = subsample(episode, max_points)
     s, g, r, ep, st = states[keep], gt[keep], reward[keep], episode[keep], step[keep]
@@ -226,8 +308,7 @@ def viewer_html(states, ground_truth, reward, episode, frames, *, step=None, val
     axes_g = [gt_names[i] if a.startswith("s") and a[1:].isdigit() else a
               for i, a in enumerate(axes_g)] if gt.shape[1] <= 3 else axes_g
     titles = [f"learned states ({what_l.replace('the ', '', 1)})", "ground truth"]
-    colors = [REWARD_COLORS.get(float(v), OTHER_REWARD) for v in r]  # the page's first colouring: by reward
-    fig = _figure(learned, gview, axes_l, axes_g, titles, colors)
+    fig = _figure(learned.shape[1], gview.shape[1], axes_l, axes_g, titles)
 
     rules = []
     if stride > 1:
@@ -240,38 +321,60 @@ def viewer_html(states, ground_truth, reward, episode, frames, *, step=None, val
                      "frame of each sequence; other points show the nearest embedded frame of their sequence")
     else:
         rules.append(f"every plotted frame embedded ({thumb_size} px JPEG)")
+    sliders = d <= MAX_SLIDERS
+    arrays = {"learned": learned.astype("<f4"), "gview": gview.astype("<f4"), "gt": g.astype("<f4"),
+              "episode": ep.astype("<i4"), "step": st.astype("<i4"), "reward": r.astype("<f4"),
+              "index": keep.astype("<i4"), "nn": nn.astype("<u2" if m < 65536 else "<i4"),
+              "thumb_of": thumb_of.astype("<i4"), "thumb_index": keep[thumb_rows].astype("<i4"),
+              "thumb_step": st[thumb_rows].astype("<i4")}
+    if val_mask is not None:
+        arrays["val"] = np.asarray(val_mask)[keep].astype("u1")
+    traverse = None
+    if sliders:
+        arrays["states"] = s.astype("<f4")
+        proj = _projection_matrix(s, projection)
+        if proj is not None:
+            arrays["proj_mean"], arrays["proj_w"] = proj[0].astype("<f4"), proj[1].astype("<f4")
+        traverse = {"lo": states.min(axis=0).tolist(), "hi": states.max(axis=0).tolist(),
+                    "decoder": None if decoder is None else decoder["spec"]}
+        if decoder is not None:
+            arrays.update({f"dec_{key}": v.astype(v.dtype.newbyteorder("<")) for key, v in decoder["arrays"].items()})
+    index, blob = pack_arrays(arrays)
     data = {
-        "n": int(m), "n_total": int(n), "k": int(kk), "d": int(states.shape[1]), "D": int(gt.shape[1]),
-        "three": [learned.shape[1] == 3, gview.shape[1] == 3],
-        "learned": _b64(learned, np.float32), "gview": _b64(gview, np.float32),
-        "gt": _b64(g, np.float32), "gt_names": gt_names,
-        "episode": _b64(ep, np.int32), "step": _b64(st, np.int32), "reward": _b64(r, np.float32),
-        "index": _b64(keep, np.int32), "val": None if val_mask is None else _b64(np.asarray(val_mask)[keep], np.uint8),
-        "nn": _b64(nn, np.int32), "sq": _b64(sq, np.float32), "knn_mse": float(sq.mean()),
-        "thumb_of": _b64(thumb_of, np.int32), "thumb_index": _b64(keep[thumb_rows], np.int32),
-        "thumb_step": _b64(st[thumb_rows], np.int32), "thumb_size": int(thumb_size), "atlas_cols": ATLAS_COLS,
-        "n_sheets": len(sheets),
+        "n": int(m), "n_total": int(n), "k": int(kk), "d": int(d), "D": int(gt.shape[1]),
+        "three": [learned.shape[1] == 3, gview.shape[1] == 3], "gt_names": gt_names, "knn_mse": float(sq.mean()),
+        "thumb_size": int(thumb_size), "atlas_cols": ATLAS_COLS, "n_sheets": len(sheets), "arrays": index,
+        "has_val": val_mask is not None, "traverse": traverse,
         "reward_colors": {f"{key:g}": c for key, c in REWARD_COLORS.items()}, "other_reward": OTHER_REWARD,
-        "sequence_colors": SEQUENCE_COLORS,
+        "reward_labels": _reward_labels(reward_meaning), "sequence_colors": SEQUENCE_COLORS,
+        "figure": fig, "config": {"displaylogo": False, "responsive": True},
     }
-    if info is not None:
-        info.update({"frames": n, "plotted": m, "point_stride": stride, "embedded_frames": len(thumb_rows),
-                     "thumb_stride": tstride, "k": kk, "projection": what_l, "sheets": len(sheets)})
-    from plotly.offline import get_plotlyjs  # lazy: plotly and PIL (slow imports), only when a viewer page is written
-
-    fig_html = fig.to_html(full_html=False, include_plotlyjs=False, post_script=_SCRIPT.read_text(encoding="utf-8"),
-                           div_id="viewer-plot",
-                           default_height="100%", default_width="100%",
-                           config={"displaylogo": False, "responsive": True})
-    head_title = html.escape(f"{title} - state-space viewer" if title else "state-space viewer")
+    plotly_b64, plotly_raw = plotly_bundle()
+    data_json = json.dumps(data).replace("</", "<\\/")
     sheets_html = "".join(f'<img id="viewer-sheet-{i}" class="sheet" alt="" src="{u}">' for i, u in enumerate(sheets))
-    return string.Template(_PAGE.read_text(encoding="utf-8")).substitute(
+    head_title = html.escape(f"{title} - state-space viewer" if title else "state-space viewer")
+    traverse_what = ("no traversal: the states have more than "
+                     f"{MAX_SLIDERS} dimensions" if not sliders else
+                     "the run's decoder, run in the page (int8 weights), beside the nearest frame" if decoder else
+                     "no decoder in this run: the nearest frame")
+    page = string.Template(_PAGE.read_text(encoding="utf-8")).substitute(
         title=head_title, heading=html.escape(title or "state-space viewer"),
         summary=html.escape(f"learned: {what_l}; ground truth: {', '.join(gt_names)}; "
                             f"click a point: its k = {kk} nearest neighbours in learned space (KNN-MSE's k); "
                             + "; ".join(rules) + "."),
-        data=json.dumps(data).replace("</", "<\\/"), figure=fig_html, sheets=sheets_html,
-        plotlyjs=get_plotlyjs().replace("</script", "<\\/script"))
+        traverse=html.escape(traverse_what), data=data_json, arrays=blob, sheets=sheets_html, plotlyjs=plotly_b64,
+        script=_SCRIPT.read_text(encoding="utf-8").replace("</script", "<\\/script"))
+    if info is not None:
+        dec_bytes = 0 if decoder is None or not sliders else sum(v.nbytes for v in decoder["arrays"].values())
+        info.update({"frames": n, "plotted": m, "point_stride": stride, "embedded_frames": len(thumb_rows),
+                     "thumb_stride": tstride, "k": kk, "projection": what_l, "sheets": len(sheets),
+                     "traversal": traverse_what,
+                     "bytes": {"page": len(page), "plotly.js (gzip, base64)": len(plotly_b64),
+                               "plotly.js (unzipped)": plotly_raw, "frames (JPEG, base64)": len(sheets_html),
+                               "arrays (gzip, base64)": len(blob), "decoder weights (raw, in the arrays)": dec_bytes,
+                               "the rest (figure layout, script, HTML)": len(page) - len(plotly_b64)
+                               - len(sheets_html) - len(blob)}})
+    return page
 
 
 def write_viewer(path, *args, **kwargs) -> Path:
@@ -284,4 +387,5 @@ def write_viewer(path, *args, **kwargs) -> Path:
 
 _HERE = Path(__file__).resolve().parent
 _PAGE = _HERE / "viewer_page.html"  # the page (string.Template: $title, $summary, $figure, ...)
-_SCRIPT = _HERE / "viewer.js"  # the linking script, plotly's post_script
+_SCRIPT = _HERE / "viewer.js"  # the page's script: unzips plotly.js and the arrays, draws, links the views
+PLOTLY_JS = _HERE / "vendor" / "plotly-gl3d.min.js"  # plotly.js 4.1.1's gl3d partial bundle (MIT), vendored
