@@ -210,7 +210,8 @@ VIEWER_READY = ("(function(){var s=document.getElementById('viewer-status');"
                 "selftest_ms: Number(s.getAttribute('data-selftest-ms')), "
                 "marks: JSON.parse(s.getAttribute('data-marks') || '{}'), "
                 "frame_pixel: s.getAttribute('data-frame-pixel'), "
-                "traverse: JSON.parse(s.getAttribute('data-traverse') || 'null')} : null})()")
+                "traverse: JSON.parse(s.getAttribute('data-traverse') || 'null'), "
+                "legend: document.getElementById('viewer-legend').textContent} : null})()")
 
 
 def open_viewer(path: str | Path, screenshot: str | Path | None = None, selftest: bool = True, point: int = 0,

@@ -1,9 +1,12 @@
 """viewer.html (srl/report/viewer.py): the page's content from arrays, and the page itself in a real headless Chromium
-(no script error, it draws, the hovered frame is shown, nothing is fetched from the network)."""
+(no script error, it draws, the hovered frame is shown, nothing is fetched from the network, the traversal's sliders
+change the decoded and the nearest frame); the decoder's export (srl/report/decoder_export.py) against the decoder;
+srl-viewer on real tiny runs (a run folder, a sweep folder's viewers.html)."""
 
 from __future__ import annotations
 
 import base64
+import gzip
 import json
 import re
 from pathlib import Path
@@ -11,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bench.browser import CHROMIUM, open_viewer
+from bench.browser import CHROMIUM, VIEWER_READY, Chromium, open_viewer
 from srl.metrics.scores import knn_indices
-from srl.report.viewer import project, subsample, viewer_html, write_viewer
+from srl.report.viewer import PLOTLY_JS, project, read_page, subsample, viewer_html, write_viewer
 
 needs_chromium = pytest.mark.skipif(not Path(CHROMIUM).exists(),
                                     reason=f"{CHROMIUM} is absent: install it with apt-get install -y chromium")
@@ -32,15 +35,6 @@ def tiny_representation(n_ep: int = 4, steps: int = 15, d: int = 3, seed: int = 
     for i, (x, y) in enumerate(((gt[:, :2] - gt[:, :2].min(0)) / np.ptp(gt[:, :2], axis=0) * 24).astype(int)):
         frames[i, y:y + 8, x:x + 8] = (200, 40 + 10 * ep[i], 40)
     return states, gt, reward, ep, step, frames
-
-
-def page_data(page: str) -> dict:
-    return json.loads(re.search(r'<script type="application/json" id="viewer-data">(.*?)</script>', page, re.S)
-                      .group(1).replace("<\\/", "</"))
-
-
-def b64(s: str, dtype) -> np.ndarray:
-    return np.frombuffer(base64.b64decode(s), dtype=dtype)
 
 
 def test_subsample_keeps_every_kth_frame_of_each_sequence():
@@ -66,14 +60,17 @@ def test_page_is_self_contained_and_carries_the_neighbours():
     page = viewer_html(states, gt, reward, ep, frames, step=step, val_mask=ep == 3, k=4, title="tiny",
                        gt_names=["x", "y", "z"], info=info)
     assert not re.search(r"<script[^>]+src=|<link[^>]+href=|<img[^>]+src=\"http", page)  # nothing to fetch
-    assert "Plotly.newPlot" in page and len(page) > 4_000_000  # plotly.js inlined
-    d = page_data(page)
+    bundle = re.search(r'id="viewer-plotly">(.*?)</script>', page, re.S).group(1)
+    assert gzip.decompress(base64.b64decode(bundle)) == PLOTLY_JS.read_bytes()  # the vendored bundle, inlined
+    assert len(page) < 1_000_000 and info["bytes"]["page"] == len(page)  # a tiny run: ~0.8 MB, the bundle most of it
+    d, a = read_page(page)
     assert d["n"] == len(ep) and d["k"] == 4 and d["gt_names"] == ["x", "y", "z"]
-    nn = b64(d["nn"], np.int32).reshape(-1, 4)
+    nn = a["nn"].reshape(-1, 4).astype(np.int64)
     np.testing.assert_array_equal(nn, knn_indices(states, k=4))  # the metric's neighbours
-    sq = b64(d["sq"], np.float32).reshape(-1, 4)
-    np.testing.assert_allclose(sq, ((gt[nn] - gt[:, None]) ** 2).sum(-1), rtol=1e-5)
+    sq = ((gt[nn] - gt[:, None]) ** 2).sum(-1)
     assert d["knn_mse"] == pytest.approx(float(sq.mean()), rel=1e-5)
+    np.testing.assert_array_equal(a["states"].reshape(-1, 3), states)  # the traversal's states; no decoder given
+    assert d["traverse"]["decoder"] is None and d["traverse"]["lo"] == pytest.approx(states.min(0).tolist())
     assert info["plotted"] == info["embedded_frames"] == len(ep) and "all 60 frames plotted" in page
 
 
@@ -81,12 +78,12 @@ def test_page_subsamples_points_and_frames_with_the_stated_rule():
     states, gt, reward, ep, step, frames = tiny_representation(d=5)
     info = {}
     page = viewer_html(states, gt, reward, ep, frames, step=step, max_points=30, max_thumbs=10, info=info)
-    d = page_data(page)
+    d, a = read_page(page)
     assert info["point_stride"] == 2 and d["n"] == 32 and info["thumb_stride"] == 4  # ceil(60/30), ceil(32/10)
     assert "every 2nd frame of each sequence" in page and "PCA of the 5-D states" in page
-    idx = b64(d["index"], np.int32)
+    idx = a["index"]
     assert (step[idx] % 2 == 0).all()
-    thumb_of, thumb_index = b64(d["thumb_of"], np.int32), b64(d["thumb_index"], np.int32)
+    thumb_of, thumb_index = a["thumb_of"], a["thumb_index"]
     shown = thumb_index[thumb_of]  # each point shows the nearest embedded frame of its own sequence
     assert (ep[shown] == ep[idx]).all()
     np.testing.assert_array_equal(step[shown], np.tile([0, 0, 0, 8, 8, 8, 8, 8], 4))  # steps 0..14 (even); 0, 8 kept
@@ -105,7 +102,8 @@ def _not_blank(png: Path) -> tuple[float, int]:
 def test_viewer_opens_in_headless_chromium(d, tmp_path):
     states, gt, reward, ep, step, frames = tiny_representation(d=d)
     path = write_viewer(tmp_path / "viewer.html", states, gt if d == 3 else gt[:, :2], reward, ep, frames, step=step,
-                        val_mask=ep == 3, title=f"tiny {d}-D")
+                        val_mask=ep == 3, title=f"tiny {d}-D", reward_meaning={"1": "on the button", "0": "elsewhere",
+                                                                                "-1": "off the table"})
     res = open_viewer(path, screenshot=tmp_path / "shot.png")
     assert res["state"] == "ready", res
     assert res["errors"] == [] and res["remote_requests"] == []  # no script error; offline: nothing fetched
@@ -113,6 +111,9 @@ def test_viewer_opens_in_headless_chromium(d, tmp_path):
     assert a == 255 and (r, g, b) != (0, 0, 0)  # the hovered point's frame was drawn
     non_white, colours = _not_blank(Path(res["screenshot"]))
     assert non_white > 0.05 and colours > 20, (non_white, colours)
+    assert "reward 1: on the button" in res["legend"] and "reward -1: off the table" in res["legend"]
+    tv = res["traverse"]  # no decoder: the first slider from low to high moves the nearest frame
+    assert tv["before"]["decoded"] is None and tv["before"]["nearest"] != tv["after"]["nearest"], tv
 
 
 def test_results_md_links_each_jobs_viewer(tmp_path):
@@ -137,3 +138,138 @@ def test_results_md_links_each_jobs_viewer(tmp_path):
     assert "- priors5_freeze3, seed 0: [viewer.html](1_p5/viewer.html)" in viewers and "ground_truth" not in viewers
     collect(sweep, draw=False, out_dir=tmp_path / "elsewhere")  # collected elsewhere: the link still resolves
     assert "(../sweep/1_p5/viewer.html)" in (tmp_path / "elsewhere" / "results.md").read_text()
+
+
+FIXTURES = Path(__file__).resolve().parent / "fixtures" / "old_runs"
+
+
+def test_decoder_export_decodes_as_the_decoder():
+    """The int8 export (batch norms folded, the normalisation undone) decodes as the float decoder: a decoder with
+    non-trivial batch-norm statistics, and a real run's reconstruction head on its slice of a split state."""
+    import torch
+
+    from srl.priors.decoder import ConvDecoder
+    from srl.report.decoder_export import decode_exported, export_decoder, module_decoder
+    from srl.report.evaluation import to_image
+    from srl.run.run_folder import read_run
+
+    torch.manual_seed(0)
+    dec = ConvDecoder(state_dim=4, image_size=64)
+    for m in dec.deconv:
+        if isinstance(m, torch.nn.BatchNorm2d):
+            m.running_mean.uniform_(-0.2, 0.2)
+            m.running_var.uniform_(0.5, 2.0)
+            m.weight.data.uniform_(0.5, 1.5)
+            m.bias.data.uniform_(-0.1, 0.1)
+    dec.eval()
+    z = np.random.default_rng(0).normal(size=(8, 4)).astype(np.float32)
+    for normalize in ("simple", "imagenet"):
+        export = export_decoder(dec, normalize)
+        with torch.no_grad():
+            ref = np.clip(to_image(dec(torch.from_numpy(z)), normalize) * 255, 0, 255)
+        got = decode_exported(export, z).astype(np.float64)
+        assert got.shape == (8, 64, 64, 3) and ref.std() > 5  # a decoder whose frames differ
+        assert np.abs(got - ref).mean() < 1.0 and np.abs(got - ref).max() < 8, np.abs(got - ref).max()
+    q_bytes = sum(v.nbytes for key, v in export["arrays"].items() if key.endswith("_q"))
+    assert q_bytes == sum(p.numel() for name, p in dec.named_parameters() if name.endswith("weight")
+                          and p.ndim > 1)  # one byte a weight
+
+    module = read_run(FIXTURES / "split_ae_inverse_reward").load_module().eval()
+    head, start, stop = module.state_decoder()
+    assert (start, stop) == (0, 1)  # split_ae_inverse_reward: the reconstruction decodes s1 alone
+    export = module_decoder(module)
+    states = np.load(FIXTURES / "split_ae_inverse_reward" / "states.npz")["states"][:8]
+    with torch.no_grad():
+        ref = np.clip(to_image(head(torch.from_numpy(states[:, :1])), module.hparams.normalize) * 255, 0, 255)
+    assert np.abs(decode_exported(export, states) - ref).max() < 4
+    assert module_decoder(read_run(FIXTURES / "priors5_inverse").load_module()) is None  # no reconstruction
+
+
+def _train(run_dir: Path, data: Path, overrides: list[str]) -> Path:
+    """A real srl-train run folder (a tiny one): trained, evaluated without its viewer, its config saved."""
+    import yaml
+    from hydra_utils import compose_train
+    from omegaconf import OmegaConf
+
+    from srl.run.training import run
+
+    args = [f"dataset.dir={data}", "state_dim=3", "debug=fast", "callbacks.viewer=false", *overrides]
+    run(compose_train(args, run_dir))
+    (run_dir / ".hydra").mkdir(exist_ok=True)
+    OmegaConf.save(compose_train(args, run_dir), run_dir / ".hydra" / "config.yaml")
+    (run_dir / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(args[1:]))
+    return run_dir
+
+
+@pytest.fixture(scope="module")
+def sweep(synthetic_dir, tmp_path_factory) -> Path:
+    """A sweep folder of two real tiny runs: the priors (no decoder) and the autoencoder."""
+    root = tmp_path_factory.mktemp("sweep") / "tiny_sweep"
+    _train(root / "0_priors", synthetic_dir, [])
+    _train(root / "1_autoencoder", synthetic_dir, ["method=autoencoder"])
+    return root
+
+
+@needs_chromium
+def test_srl_viewer_writes_a_decoder_runs_traversal(sweep, tmp_path):
+    """srl-viewer on the autoencoder's run folder: a page under 2 MB whose sliders decode in the page, as the
+    exported decoder does in numpy and close to the run's decoder itself."""
+    import torch
+
+    from srl.report.decoder_export import decode_exported, module_decoder
+    from srl.report.evaluation import to_image
+    from srl.run.cli import viewer_main
+    from srl.run.run_folder import read_run
+
+    run = sweep / "1_autoencoder"
+    page = tmp_path / "viewer.html"
+    assert viewer_main([str(run), "--out", str(page)]) == 0
+    assert page.stat().st_size < 2_000_000
+    d, _ = read_page(page.read_text())
+    assert d["traverse"]["decoder"]["columns"] == [0, 3]
+    module = read_run(run).load_module()
+    z = np.load(run / "states.npz")["states"][[0, 7]]
+    with Chromium() as b:
+        res = b.open(page.resolve().as_uri() + "#selftest&point=3", VIEWER_READY)
+        assert res["value"]["state"] == "ready" and res["errors"] == [] and res["remote_requests"] == [], res
+        tv = res["value"]["traverse"]
+        assert tv["before"]["decoded"] != tv["after"]["decoded"], tv  # the slider changed the decoded frame
+        js = np.array([b.evaluate(f"viewer.decode({json.dumps(s.tolist())})") for s in z], dtype=np.int16)
+    ref = decode_exported(module_decoder(module), z).reshape(2, -1).astype(np.int16)
+    assert np.abs(js - ref).max() <= 1  # the page's forward pass is the export's (rounding aside)
+    with torch.no_grad():
+        module.eval()
+        full = np.clip(to_image(module.dae.decoder(torch.from_numpy(z)), module.hparams.normalize) * 255, 0, 255)
+    assert np.abs(js - full.reshape(2, -1)).mean() < 1.5  # and the run's float decoder's, to int8 rounding
+
+
+def test_srl_viewer_on_a_sweep_links_every_job(sweep, capsys):
+    from srl.run.cli import viewer_main
+
+    assert not (sweep / "0_priors" / "viewer.html").exists()  # the runs ran with callbacks.viewer=false
+    assert viewer_main([str(sweep)]) == 0
+    index = (sweep / "viewers.html").read_text()
+    for job in ("0_priors", "1_autoencoder"):
+        assert f'href="{job}/viewer.html"' in index and (sweep / job / "viewer.html").exists()
+    assert "this priors run has no decoder" in index and "decoder: the checkpoint" in index
+    stamp = (sweep / "0_priors" / "viewer.html").stat().st_mtime_ns
+    assert viewer_main([str(sweep)]) == 0  # kept without --force
+    assert (sweep / "0_priors" / "viewer.html").stat().st_mtime_ns == stamp
+    assert "viewer.html kept" in capsys.readouterr().out
+
+
+def test_srl_viewer_errors_are_one_line(tmp_path, capsys):
+    import shutil
+
+    from srl.run.cli import viewer_main
+
+    run = tmp_path / "run"
+    shutil.copytree(FIXTURES / "priors5_inverse", run)
+    (run / "states.npz").unlink()
+    with pytest.raises(SystemExit) as e:
+        viewer_main([str(run)])
+    err = capsys.readouterr().err.strip()
+    assert e.value.code == 2 and len(err.splitlines()) == 1 and "states.npz: missing" in err
+    with pytest.raises(SystemExit):
+        viewer_main([str(tmp_path / "nowhere")])
+    assert "no such run folder" in capsys.readouterr().err

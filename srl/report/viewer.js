@@ -200,7 +200,10 @@ if (T) {
     lab.appendChild(document.createTextNode("s" + (j + 1) + " ")); lab.appendChild(sl); lab.appendChild(val);
     sbox.appendChild(lab); sliders.push(sl); z[j] = Number(sl.value);
   }
-  if (T.decoder) { decodeState = makeDecoder(T.decoder); decCv.width = decCv.height = T.decoder.image_size; }
+  if (T.decoder) { decodeState = makeDecoder(T.decoder); decCv.width = decCv.height = T.decoder.image_size;
+    var cols = T.decoder.columns; if (cols[1] - cols[0] < dd)  // a split state: the decoder reads its slice
+      document.getElementById("viewer-traverse-what").textContent += " (the decoder reads s" + (cols[0] + 1) +
+        (cols[1] - cols[0] > 1 ? "-s" + cols[1] : "") + ")"; }
   else document.getElementById("viewer-decoded-box").style.display = "none";
   nearCv.width = nearCv.height = D.thumb_size;
   document.getElementById("viewer-from-pick").addEventListener("click", function () { if (picked !== null) traverseFrom(picked); });

@@ -1,8 +1,9 @@
 """The entry points ``srl-train`` (compose the config with Hydra and run one training job,
 :func:`srl.run.training.run`) and ``srl-evaluate <run folder | checkpoint>`` (recompute every metric and figure of a
-finished run, :mod:`srl.report.evaluation`, and update its ``metrics.json``). Nothing imports this module. Without
-the console scripts: ``python -m srl.run.cli [overrides]`` is ``srl-train``, ``python -m srl.run.cli evaluate RUN``
-``srl-evaluate RUN``."""
+finished run, :mod:`srl.report.evaluation`, and update its ``metrics.json``) and ``srl-viewer <run folder | sweep
+folder>`` (``viewer.html`` on demand, :mod:`srl.run.run_viewer`). Nothing imports this module. Without the console
+scripts: ``python -m srl.run.cli [overrides]`` is ``srl-train``, ``python -m srl.run.cli evaluate RUN``
+``srl-evaluate RUN``, ``python -m srl.run.cli viewer RUN`` ``srl-viewer RUN``."""
 
 from __future__ import annotations
 
@@ -22,9 +23,11 @@ from srl.errors import exit_user_error, user_error_message
 from srl.report.evaluation import evaluate_module
 from srl.run.build import CONF_DIR, build_datamodule, build_module
 from srl.run.run_folder import load_run, read_run
+from srl.run.run_viewer import describe, job_folders, write_run_viewer, write_sweep_viewers
 from srl.run.training import run
 
 EVALUATE = "srl-evaluate"
+VIEWER = "srl-viewer"
 
 
 @hydra.main(config_path=CONF_DIR, config_name="train", version_base="1.3")
@@ -93,5 +96,34 @@ def evaluate(args) -> int:
     return 0
 
 
-if __name__ == "__main__":  # python -m srl.run.cli [overrides]: srl-train; python -m srl.run.cli evaluate ...
-    sys.exit(evaluate_main(sys.argv[2:]) if sys.argv[1:2] == ["evaluate"] else train_main())
+def viewer_main(argv=None) -> int:
+    """``srl-viewer``: viewer.html on demand (srl.run.run_viewer)."""
+    p = argparse.ArgumentParser(prog=VIEWER, description="Write viewer.html for a finished run folder from its "
+                                "states.npz and dataset (no re-evaluation), or for every job of a sweep folder with "
+                                "viewers.html, a page linking them.")
+    p.add_argument("target", help="a run folder (outputs/train/...) or a sweep folder holding run folders")
+    p.add_argument("--out", default=None, help="for a run folder: where to write the page (default <run>/viewer.html)")
+    p.add_argument("--force", action="store_true", help="for a sweep: rewrite the jobs' viewers that exist")
+    p.add_argument("--no-decoder", action="store_true", help="no decoder in the traversal (the nearest frame only)")
+    args = p.parse_args(argv)
+    try:
+        target = Path(args.target)
+        if target.is_dir() and not (target / ".hydra" / "config.yaml").exists() and job_folders(target):
+            index = write_sweep_viewers(target, force=args.force, decoder=not args.no_decoder)
+            print(f"written {index}")
+            return 0
+        info = {}
+        path = write_run_viewer(target, out=args.out, decoder=not args.no_decoder, info=info)
+        print(f"written {path}: {describe(info)}")
+        return 0
+    except Exception as exc:  # a user error (srl.errors): one line, exit 2; a bug keeps its traceback
+        message = user_error_message(exc)
+        if message is None:
+            raise
+        exit_user_error(VIEWER, message)
+
+
+COMMANDS = {"evaluate": evaluate_main, "viewer": viewer_main}
+
+if __name__ == "__main__":  # python -m srl.run.cli [overrides]: srl-train; python -m srl.run.cli evaluate|viewer ...
+    sys.exit(COMMANDS[sys.argv[1]](sys.argv[2:]) if sys.argv[1:2] and sys.argv[1] in COMMANDS else train_main())
