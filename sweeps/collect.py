@@ -253,7 +253,9 @@ def collect(sweep_dir: str | Path | list, splits: tuple[str, ...] = ("val", "tra
     md += [NOTE.format(paper_split=paper_split), "", "## Viewers", ""] + ([  # a relative link per job's viewer.html
         f"- {col}, seed {seed}: [viewer.html]({os.path.relpath(path, sweep_dir.resolve())})"
         for col, seed, path in viewers]
-        or ["No job folder has a viewer.html."]) + ["", "## Missing or failed jobs", ""]
+        or ["No job folder has a viewer.html."]) + [  # srl-viewer <sweep folder>: one page linking every job's
+        f"- every job on one page: [viewers.html]({os.path.relpath(d.resolve() / 'viewers.html', sweep_dir.resolve())})"
+        for d in sweep_dirs if (d / "viewers.html").exists()] + ["", "## Missing or failed jobs", ""]
     if not bad and not strays:
         md.append("None: every expected job wrote an ok metrics.json.")
     for j in strays:

@@ -133,9 +133,11 @@ def test_results_md_links_each_jobs_viewer(tmp_path):
         (d / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump([f"experiment=cols/{col}", "seed=0"]))
         (d / "metrics.json").write_text(json.dumps({"status": "ok", "val": {"knn_mse": 0.5}, "all": {}}))
     (sweep / "1_p5" / "viewer.html").write_text("<html></html>")
+    (sweep / "viewers.html").write_text("<html></html>")  # srl-viewer's sweep page
     collect(sweep, draw=False)
     viewers = (sweep / "results.md").read_text().split("## Viewers")[1].split("##")[0]
     assert "- priors5_freeze3, seed 0: [viewer.html](1_p5/viewer.html)" in viewers and "ground_truth" not in viewers
+    assert "- every job on one page: [viewers.html](viewers.html)" in viewers
     collect(sweep, draw=False, out_dir=tmp_path / "elsewhere")  # collected elsewhere: the link still resolves
     assert "(../sweep/1_p5/viewer.html)" in (tmp_path / "elsewhere" / "results.md").read_text()
 

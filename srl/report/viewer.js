@@ -4,6 +4,9 @@
 // the latent traversal: sliders over the state, the run's decoder in plain JS (int8 weights) and the nearest frame.
 (async function () {
 var D = JSON.parse(document.getElementById("viewer-data").textContent);
+var sheets = []; for (var i = 0; i < D.n_sheets; i++) sheets.push(document.getElementById("viewer-sheet-" + i));
+var sheetsDecoded = Promise.all(sheets.map(function (s) {  // started first: the frames decode off the main thread
+  return s.decode ? s.decode().catch(function () {}) : null; }));  // while plotly.js is parsed and draws
 function gunzip(id) {  // the base64 of a gzip, in a <script type="application/octet-stream">, as an ArrayBuffer
   var s = atob(document.getElementById(id).textContent), u = new Uint8Array(s.length);
   for (var i = 0; i < s.length; i++) u[i] = s.charCodeAt(i);
@@ -17,20 +20,22 @@ document.head.appendChild(tag);  // an inline script: runs now, defines window.P
 viewerMark("plotly.js");
 var A = {};
 Object.keys(D.arrays).forEach(function (name) { var e = D.arrays[name]; A[name] = new TYPES[e[1]](bufs[1], e[0], e[2]); });
-var n = D.n, k = D.k, L = A.learned, G = A.gview, GT = A.gt, EP = A.episode, ST = A.step, RW = A.reward;
+var n = D.n, k = D.k, L = A.learned || A.states, G = A.gview || A.gt, GT = A.gt, EP = A.episode, ST = A.step, RW = A.reward;
 var IDX = A.index, NN = A.nn, VAL = A.val || null, TH = A.thumb_of, TST = A.thumb_step;
 var dims = [D.three[0] ? 3 : 2, D.three[1] ? 3 : 2], views = [L, G];
 var gd = document.getElementById("viewer-plot");
 function rewardColour(r) { return D.reward_colors[String(r)] || D.other_reward; }
 function column(a, d, j) { var o = new Float32Array(n); for (var i = 0; i < n; i++) o[i] = a[i * d + j]; return o; }
 var fig = D.figure, first = new Array(n);
-for (var i = 0; i < n; i++) first[i] = rewardColour(RW[i]);  // the page's first colouring: by reward
+for (i = 0; i < n; i++) first[i] = rewardColour(RW[i]);  // the page's first colouring: by reward
 [0, 1].forEach(function (v) { var t = fig.data[v];
   t.x = column(views[v], dims[v], 0); t.y = column(views[v], dims[v], 1); if (dims[v] === 3) t.z = column(views[v], 3, 2);
   t.marker.color = first; });
+var cursor = D.traverse && A.proj_w ? Array.prototype.slice.call(L, 0, dims[0]) : null;  // the sliders' state (point 0's)
+if (cursor) { var c2 = fig.data[2]; c2.x = [cursor[0]]; c2.y = [cursor[1]]; if (dims[0] === 3) c2.z = [cursor[2]];
+  c2.marker.color = ["#00c8ff"]; c2.marker.size = [dims[0] === 3 ? 10 : 14]; }
 await Plotly.newPlot(gd, fig.data, fig.layout, D.config);
 viewerMark("figure");
-var sheets = []; for (i = 0; i < D.n_sheets; i++) sheets.push(document.getElementById("viewer-sheet-" + i));
 var frame = document.getElementById("viewer-frame"), fctx = frame.getContext("2d", {willReadFrequently: true});
 function drawThumb(ctx, t, w, h) {
   var per = D.atlas_cols * D.atlas_cols, sh = sheets[Math.floor(t / per)], j = t % per, s = D.thumb_size;
@@ -39,17 +44,26 @@ function drawThumb(ctx, t, w, h) {
 }
 function label(i) { return "frame " + IDX[i] + " (sequence " + EP[i] + ", step " + ST[i] + ", reward " + RW[i] +
   (VAL ? (VAL[i] ? ", validation" : ", training") : "") + ")"; }
-function coords(v, list) {  // {x, y[, z]} of the points in list (-1: a gap between line segments)
-  var d = dims[v], a = views[v], o = {x: [], y: []}; if (d === 3) o.z = [];
-  list.forEach(function (i) { ["x", "y", "z"].slice(0, d).forEach(function (c, j) { o[c].push(i < 0 ? null : a[i * d + j]); }); });
-  return o;
-}
-function restyle(traces, lists) {  // one Plotly.restyle call for several auxiliary traces (trace t: view t % 2)
-  var u = {x: [], y: [], z: [], "marker.color": []};
-  traces.forEach(function (t, j) { var o = coords(t % 2, lists[j]); u.x.push(o.x); u.y.push(o.y); u.z.push(o.z || []);
-    u["marker.color"].push(t === 4 || t === 5 ? lists[j].map(function (_, r) { return r ? "#ffd400" : "#000000"; })
-      : (t >= 6 ? "#ff00ff" : "#000000")); });
-  return Plotly.restyle(gd, u, traces);
+// the marks: one lines+markers trace per view (2: learned, 3: ground truth): the selected point (black) joined to
+// its neighbours (yellow), the point under the pointer (magenta), the sliders' state (cyan, learned view only);
+// one trace, not one per kind: each scatter3d trace costs the page's start-up time
+var marks = {pick: [], hover: null};
+function redrawMarks() {
+  var u = {x: [], y: [], z: [], "marker.color": [], "marker.size": []};
+  [0, 1].forEach(function (v) {
+    var d = dims[v], pts = [], col = [], size = [], big = d === 3 ? 1 : 1.4;
+    function add(p, c, sz) { pts.push(p); col.push(c); size.push(sz * big); }
+    function at(i) { return Array.prototype.slice.call(views[v], i * d, i * d + d); }
+    var gap = [null, null, null].slice(0, d);
+    if (marks.pick.length) { var i = marks.pick[0];
+      marks.pick.slice(1).forEach(function (j) { add(at(i), "#000000", 9); add(at(j), "#ffd400", 9); add(gap, "#000000", 1); }); }
+    if (marks.hover !== null) { add(gap, "#000000", 1); add(at(marks.hover), "#ff00ff", 8); }
+    if (v === 0 && cursor) { add(gap, "#000000", 1); add(cursor, "#00c8ff", 10); }
+    u.x.push(pts.map(function (p) { return p[0]; })); u.y.push(pts.map(function (p) { return p[1]; }));
+    u.z.push(d === 3 ? pts.map(function (p) { return p[2]; }) : []);
+    u["marker.color"].push(col); u["marker.size"].push(size);
+  });
+  return Plotly.restyle(gd, u, [2, 3]);
 }
 // colouring
 var sel = document.getElementById("viewer-colour"), legend = document.getElementById("viewer-legend");
@@ -92,17 +106,16 @@ function hover(i) {
   showFrame(i); pendingHover = i;
   if (hoverScheduled) return; hoverScheduled = true;
   requestAnimationFrame(function () { hoverScheduled = false; var j = pendingHover;
-    restyle([6, 7], [[j], [j]]); });
+    marks.hover = j; redrawMarks(); });
 }
 // selection: the point and its k nearest neighbours in learned space
 var pickInfo = document.getElementById("viewer-pick-info"), nbBox = document.getElementById("viewer-neighbours");
 var picked = null;
 function sqGt(i, j) { var s = 0; for (var c = 0; c < D.D; c++) { var e = GT[i * D.D + c] - GT[j * D.D + c]; s += e * e; } return s; }
 function select(i) {
-  var nb = Array.prototype.slice.call(NN, i * k, i * k + k), lines = [], mean = 0;
+  var nb = Array.prototype.slice.call(NN, i * k, i * k + k), mean = 0;
   picked = i;
-  nb.forEach(function (j) { lines.push(i, j, -1); });
-  restyle([2, 3, 4, 5], [lines, lines, [i].concat(nb), [i].concat(nb)]);
+  marks.pick = [i].concat(nb); redrawMarks();
   nbBox.innerHTML = "";
   [i].concat(nb).forEach(function (j, r) {
     var box = document.createElement("div"), cv = document.createElement("canvas"), cap = document.createElement("div");
@@ -117,7 +130,7 @@ function select(i) {
     "KNN-MSE over the plotted points " + D.knn_mse.toPrecision(3) + ")";
   showFrame(i);
 }
-function clearSel() { restyle([2, 3, 4, 5], [[], [], [], []]); picked = null;
+function clearSel() { marks.pick = []; redrawMarks(); picked = null;
   nbBox.innerHTML = ""; pickInfo.textContent = "(click a point)"; }
 document.getElementById("viewer-clear").addEventListener("click", clearSel);
 function pointOf(e) { var p = e && e.points && e.points[0]; return p && p.curveNumber < 2 ? p.pointNumber : null; }
@@ -169,7 +182,7 @@ function nearest(state) {  // the plotted point nearest to state in the learned 
   return [best, Math.sqrt(bd)];
 }
 var cursorDims = A.proj_w ? A.proj_w.length / dd : 0;
-function drawTraverse() {
+function drawTraverse(noCursor) {
   var nb = nearest(z), i = nb[0];
   drawThumb(nearCv.getContext("2d"), TH[i], nearCv.width, nearCv.height);
   tvInfo.textContent = "state (" + Array.prototype.map.call(z, function (v) { return v.toPrecision(3); }).join(", ") +
@@ -179,10 +192,10 @@ function drawTraverse() {
     for (var q = 0; q < px.size * px.size; q++) { img.data[q * 4] = px[q * 3]; img.data[q * 4 + 1] = px[q * 3 + 1];
       img.data[q * 4 + 2] = px[q * 3 + 2]; img.data[q * 4 + 3] = 255; }
     ctx.putImageData(img, 0, 0); }
-  if (cursorDims >= 2) { var p = [];  // the sliders' state in the learned view: (z - mean) W, as the page projects
-    for (var c = 0; c < cursorDims; c++) { var s = 0; for (var j = 0; j < dd; j++) s += (z[j] - A.proj_mean[j]) * A.proj_w[j * cursorDims + c]; p.push([s]); }
-    var u = {x: [p[0]], y: [p[1]]}; if (cursorDims === 3) u.z = [p[2]];
-    Plotly.restyle(gd, u, [8]); }
+  if (cursor && !noCursor) {  // the sliders' state in the learned view: (z - mean) W, as the page projects
+    for (var c = 0; c < cursorDims; c++) { var s = 0; for (var j = 0; j < dd; j++) s += (z[j] - A.proj_mean[j]) * A.proj_w[j * cursorDims + c];
+      cursor[c] = s; }
+    redrawMarks(); }
 }
 var tvScheduled = false;
 function onSlide() { sliders.forEach(function (sl, j) { z[j] = Number(sl.value); sl.nextSibling.textContent = " " + z[j].toPrecision(3); });
@@ -214,17 +227,19 @@ function canvasSum(cv) { var a = cv.getContext("2d").getImageData(0, 0, cv.width
   for (var q = 0; q < a.length; q++) s = (s * 31 + a[q]) % 1000000007; return s; }
 window.viewer = {hover: hover, select: select, clear: clearSel, colour: colour, data: D, arrays: A, setSlider: setSlider,
   decode: decodeState ? function (state) { return Array.from(decodeState(Float32Array.from(state))); } : null};
-function ready() {
+function ready() {  // drawn and the frames decoded: the load time ends here (the self-test below is timed apart)
   var status = document.getElementById("viewer-status");
   if (status.getAttribute("data-state") === "error") return;
-  var t0 = performance.now();
   colour("reward", true);
-  if (T) drawTraverse();
+  if (T) drawTraverse(true);  // the cursor is already in the figure
+  viewerMark("ready");
+  var loadMs = performance.now();
   if (location.hash.indexOf("selftest") >= 0) {  // the browser test: hover and select a point (#selftest&point=i)
-    var m = location.hash.match(/point=(\d+)/), p0 = m ? Number(m[1]) % n : 0;
+    var t0 = performance.now(), m = location.hash.match(/point=(\d+)/), p0 = m ? Number(m[1]) % n : 0;
     hover(p0); select(p0);
     var px = fctx.getImageData(frame.width / 2, frame.height / 2, 1, 1).data;
     status.setAttribute("data-frame-pixel", px[0] + "," + px[1] + "," + px[2] + "," + px[3]);
+    status.setAttribute("data-selftest-ms", (performance.now() - t0).toFixed(1));
     if (T) {  // move the first slider from its low end to its high end: the decoded and the nearest frame follow
       var tv = {}, t1 = performance.now();
       setSlider(0, T.lo[0]); tv.before = {decoded: decodeState ? canvasSum(decCv) : null, nearest: nearCv.getAttribute("data-frame")};
@@ -232,14 +247,13 @@ function ready() {
       tv.ms = (performance.now() - t1) / 2;
       status.setAttribute("data-traverse", JSON.stringify(tv));
     }
-    status.setAttribute("data-selftest-ms", (performance.now() - t0).toFixed(1));
   }
-  viewerMark("ready");
   status.setAttribute("data-marks", JSON.stringify(window.viewerMarks));
-  status.setAttribute("data-load-ms", performance.now().toFixed(0));
+  status.setAttribute("data-load-ms", loadMs.toFixed(0));
   status.setAttribute("data-state", "ready");
-  status.textContent = "viewer-ready (" + n + " points, " + performance.now().toFixed(0) + " ms after navigation)";
+  status.textContent = "viewer-ready (" + n + " points, " + loadMs.toFixed(0) + " ms after navigation)";
 }
-await Promise.all(sheets.map(function (s) { return s.decode ? s.decode().catch(function () {}) : null; }));
+await sheetsDecoded;
+viewerMark("sheets");
 ready();
 })().catch(function (e) { viewerFail(e && (e.stack || e.message) || e); });

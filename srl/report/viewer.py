@@ -53,7 +53,7 @@ OTHER_REWARD = "#2ca02c"
 SEQUENCE_COLORS = ["#1f77b4", "#aec7e8", "#ff7f0e", "#ffbb78", "#2ca02c", "#98df8a", "#d62728", "#ff9896",
                    "#9467bd", "#c5b0d5", "#8c564b", "#c49c94", "#e377c2", "#f7b6d2", "#7f7f7f", "#c7c7c7",
                    "#bcbd22", "#dbdb8d", "#17becf", "#9edae5"]  # matplotlib's tab20, as srl.report.plots
-ATLAS_COLS = 64  # thumbnails per sprite-sheet row; a sheet holds ATLAS_COLS² of them
+ATLAS_COLS = 32  # thumbnails per sprite-sheet row; a sheet holds ATLAS_COLS² of them (2048 px: decoded in parallel)
 MAX_SLIDERS = 32  # the latent traversal's sliders: one per state dimension, up to this many
 _JS_TYPES = {"<f4": "Float32Array", "<i4": "Int32Array", "<u2": "Uint16Array", "|u1": "Uint8Array",
              "|i1": "Int8Array"}  # the dtypes pack_arrays writes (viewer.js reads them as these typed arrays)
@@ -159,25 +159,15 @@ def _figure(dim_l: int, dim_g: int, axes_l: list[str], axes_g: list[str], titles
         else:
             fig.update_xaxes(title_text=axes[0], row=1, col=col)
             fig.update_yaxes(title_text=axes[1], row=1, col=col, scaleanchor=None)
-    # auxiliary traces, per view: 2/3 lines query -> neighbours, 4/5 query + neighbours, 6/7 point under the pointer;
-    # 8: the sliders' state (learned view only)
-    for kind in ("lines", "picked", "hover", "cursor"):
-        for col, three in enumerate((dim_l == 3, dim_g == 3), start=1):
-            if kind == "cursor" and col == 2:
-                continue
-            scatter = go.Scatter3d if three else go.Scatter
-            empty = {"x": [], "y": [], **({"z": []} if three else {})}
-            if kind == "lines":
-                kw = {"mode": "lines", "line": {"color": "#000000", "width": 4 if three else 1.5}}
-            elif kind == "picked":
-                kw = {"mode": "markers", "marker": {"size": 9 if three else 10, "color": "#ffd400",
-                                                    "line": {"color": "#000000", "width": 1}}}
-            elif kind == "hover":
-                kw = {"mode": "markers", "marker": {"size": 8 if three else 12, "color": "#ff00ff", "opacity": 0.8}}
-            else:
-                kw = {"mode": "markers", "marker": {"size": 10 if three else 14, "color": "#00c8ff",
-                                                    "symbol": "diamond", "line": {"color": "#000000", "width": 1}}}
-            fig.add_trace(scatter(hoverinfo="skip", showlegend=False, **empty, **kw), row=1, col=col)
+    # the marks, one lines+markers trace per view (2: learned, 3: ground truth), filled by the page: the selected
+    # point joined to its neighbours, the point under the pointer, the sliders' state (one trace per view, not one
+    # per kind: each scatter3d trace adds to the page's start-up)
+    for col, three in enumerate((dim_l == 3, dim_g == 3), start=1):
+        scatter = go.Scatter3d if three else go.Scatter
+        empty = {"x": [], "y": [], **({"z": []} if three else {})}
+        fig.add_trace(scatter(hoverinfo="skip", showlegend=False, mode="lines+markers", connectgaps=False, **empty,
+                              line={"color": "#000000", "width": 4 if three else 1.5}, marker={"opacity": 1}),
+                      row=1, col=col)
     fig.update_layout(template="plotly_white", margin={"l": 10, "r": 10, "t": 40, "b": 10}, uirevision="keep",
                       hovermode="closest", dragmode="orbit" if 3 in dims else "zoom")
     return json.loads(pio.to_json(fig))
@@ -327,11 +317,15 @@ def viewer_html(states, ground_truth, reward, episode, frames, *, step=None, val
               "index": keep.astype("<i4"), "nn": nn.astype("<u2" if m < 65536 else "<i4"),
               "thumb_of": thumb_of.astype("<i4"), "thumb_index": keep[thumb_rows].astype("<i4"),
               "thumb_step": st[thumb_rows].astype("<i4")}
+    if gt.shape[1] in (2, 3):  # the ground-truth view is the ground truth itself: written once
+        del arrays["gview"]
     if val_mask is not None:
         arrays["val"] = np.asarray(val_mask)[keep].astype("u1")
     traverse = None
     if sliders:
         arrays["states"] = s.astype("<f4")
+        if d in (2, 3):  # the learned view is the states themselves: written once
+            del arrays["learned"]
         proj = _projection_matrix(s, projection)
         if proj is not None:
             arrays["proj_mean"], arrays["proj_w"] = proj[0].astype("<f4"), proj[1].astype("<f4")
