@@ -4,4 +4,5 @@ checkpoint_monitor: val/knn_mse   # what checkpoints/best-*.ckpt is selected on 
 evaluate: last              # the weights the end-of-run metrics use: "last" (final epoch, no ground truth
                             # involved) or "best" (the checkpoint_monitor's best: optimistic)
 early_stopping_patience: null
-viewer: true                # viewer.html in the run folder: interactive state space + frames (srl/report/viewer.py)
+viewer: true                # viewer.html in the run folder: interactive state space + frames + latent traversal
+                            # (srl/report/viewer.py; docs/viewer.md); false: write it later with srl-viewer <run>

@@ -182,7 +182,8 @@ function nearest(state) {  // the plotted point nearest to state in the learned 
   return [best, Math.sqrt(bd)];
 }
 var cursorDims = A.proj_w ? A.proj_w.length / dd : 0;
-function drawTraverse(noCursor) {
+function drawTraverse(withCursor) {  // the frames; withCursor: the state in the learned view too (a restyle: it
+  // redraws both scenes, slow in software WebGL at 20k points, so dragging a slider moves it only on release)
   var nb = nearest(z), i = nb[0];
   drawThumb(nearCv.getContext("2d"), TH[i], nearCv.width, nearCv.height);
   tvInfo.textContent = "state (" + Array.prototype.map.call(z, function (v) { return v.toPrecision(3); }).join(", ") +
@@ -192,17 +193,19 @@ function drawTraverse(noCursor) {
     for (var q = 0; q < px.size * px.size; q++) { img.data[q * 4] = px[q * 3]; img.data[q * 4 + 1] = px[q * 3 + 1];
       img.data[q * 4 + 2] = px[q * 3 + 2]; img.data[q * 4 + 3] = 255; }
     ctx.putImageData(img, 0, 0); }
-  if (cursor && !noCursor) {  // the sliders' state in the learned view: (z - mean) W, as the page projects
+  if (cursor && withCursor) {  // the sliders' state in the learned view: (z - mean) W, as the page projects
     for (var c = 0; c < cursorDims; c++) { var s = 0; for (var j = 0; j < dd; j++) s += (z[j] - A.proj_mean[j]) * A.proj_w[j * cursorDims + c];
       cursor[c] = s; }
     redrawMarks(); }
 }
 var tvScheduled = false;
-function onSlide() { sliders.forEach(function (sl, j) { z[j] = Number(sl.value); sl.nextSibling.textContent = " " + z[j].toPrecision(3); });
+function readSliders() { sliders.forEach(function (sl, j) { z[j] = Number(sl.value); sl.nextSibling.textContent = " " + z[j].toPrecision(3); }); }
+function onSlide() { readSliders();
   if (tvScheduled) return; tvScheduled = true;
-  requestAnimationFrame(function () { tvScheduled = false; drawTraverse(); }); }
-function traverseFrom(i) { if (!T) return; sliders.forEach(function (sl, j) { sl.value = S[i * dd + j]; }); onSlide(); }
-function setSlider(j, v) { sliders[j].value = v; sliders.forEach(function (sl, c) { z[c] = Number(sl.value); }); drawTraverse(); }
+  requestAnimationFrame(function () { tvScheduled = false; drawTraverse(false); }); }
+function onRelease() { readSliders(); drawTraverse(true); }
+function traverseFrom(i) { if (!T) return; sliders.forEach(function (sl, j) { sl.value = S[i * dd + j]; }); onRelease(); }
+function setSlider(j, v, withCursor) { sliders[j].value = v; readSliders(); drawTraverse(withCursor); }
 if (T) {
   z = new Float32Array(dd);
   var sbox = document.getElementById("viewer-sliders");
@@ -210,6 +213,7 @@ if (T) {
     var lab = document.createElement("label"), sl = document.createElement("input"), val = document.createElement("span");
     sl.type = "range"; sl.min = T.lo[j]; sl.max = T.hi[j]; sl.step = ((T.hi[j] - T.lo[j]) / 200) || 1;
     sl.value = S[j]; sl.id = "viewer-slider-" + j; sl.addEventListener("input", onSlide);
+    sl.addEventListener("change", onRelease);
     lab.appendChild(document.createTextNode("s" + (j + 1) + " ")); lab.appendChild(sl); lab.appendChild(val);
     sbox.appendChild(lab); sliders.push(sl); z[j] = Number(sl.value);
   }
@@ -231,7 +235,7 @@ function ready() {  // drawn and the frames decoded: the load time ends here (th
   var status = document.getElementById("viewer-status");
   if (status.getAttribute("data-state") === "error") return;
   colour("reward", true);
-  if (T) drawTraverse(true);  // the cursor is already in the figure
+  if (T) drawTraverse(false);  // the cursor is already in the figure
   viewerMark("ready");
   var loadMs = performance.now();
   if (location.hash.indexOf("selftest") >= 0) {  // the browser test: hover and select a point (#selftest&point=i)

@@ -1,11 +1,13 @@
-"""``viewer.html``: an interactive, self-contained view of a learned state space (issue 21).
+"""``viewer.html``: an interactive, self-contained view of a learned state space (issues 21, 40).
 
 One pure function of arrays, :func:`viewer_html` (learned states, ground truth, rewards, episodes, frames ->
 an HTML string), and :func:`write_viewer` (the same, written to a file). No Lightning, Hydra or torch here;
-:mod:`srl.report.evaluation` calls it at the end of every run and in ``srl-evaluate``.
+:mod:`srl.report.evaluation` calls it at the end of every run and in ``srl-evaluate``, :mod:`srl.run.run_viewer`
+(``srl-viewer``) on demand.
 
-The page (one file, no server, no network: plotly.js is inlined, the frames are embedded as JPEG sprite sheets
-in ``data:`` URIs):
+The page (one file, no server, no network, nothing beside it: the vendored plotly.js gl3d bundle and the arrays are
+inlined gzipped in base64 and unzipped by the page, the frames are embedded as JPEG sprite sheets in ``data:``
+URIs):
 
 - left, the learned states in 3-D (2-D for ``state_dim`` 2; for ``state_dim`` > 3 the first three principal
   components of the states, with their share of the variance, or the first three dimensions with
@@ -16,17 +18,21 @@ in ``data:`` URIs):
 - a click on a point selects it: it and its ``k`` nearest neighbours *in the learned space* (exact, over the
   plotted points, self excluded, as :func:`srl.metrics.scores.knn_indices`: the neighbours KNN-MSE averages over) are
   highlighted and joined to it in both views, and their frames and squared ground-truth distances are listed
-  with their mean, that frame's KNN-MSE term.
+  with their mean, that frame's KNN-MSE term;
+- the latent traversal: a slider per state dimension (up to ``MAX_SLIDERS``) over its observed range, the frame the
+  run's decoder makes of the sliders' state (the decoder exported in int8 by :mod:`srl.report.decoder_export`, run
+  in plain JS) when the run has one, the nearest real frame to it, and the state drawn in the learned view.
 
 Size rules (stated on the page too): at most ``max_points`` points are plotted (beyond that every s-th frame of
 each sequence, s = ceil(N / max_points)); at most ``max_thumbs`` frames are embedded, as ``thumb_size`` px JPEG
 (beyond that every t-th plotted frame of each sequence; a point without its own frame shows the nearest
-embedded frame of its sequence, and the panel says which step that is). plotly.js itself is ~4.8 MB.
+embedded frame of its sequence, and the panel says which step that is). The bundle is 1.75 MB (0.74 MB in the
+page); the weights of every part: docs/viewer.md.
 
 Why plotly rather than hand-written WebGL: its ``scatter3d`` already does what the page needs (WebGL
-rendering of ~20k points, rotation/zoom, GPU picking for hover and click, colour bars) and writes a standalone
-file with the library inlined; the custom part is a small script (``post_script``) that links the two views,
-shows the frames and highlights the neighbours.
+rendering of ~20k points, rotation/zoom, GPU picking for hover and click, colour bars); plotly.py lays out the
+figure, and the page's script (``viewer.js``) fills its points, links the two views, shows the frames, highlights
+the neighbours and runs the traversal.
 """
 
 from __future__ import annotations
