@@ -119,6 +119,9 @@ def main(argv=None) -> int:
     data_root = Path(args.data_root).resolve() if args.data_root else out / "data"
     rng = random.Random(args.seed)
 
+    t_all = time.time()
+    subprocess.run([sys.executable, "-m", "sim.generate", "dataset=tiny_button", f"data_root={data_root}", "workers=1"],
+                   cwd=ROOT, env=_env(), check=True, capture_output=True)  # first: the instants fall in the sweep
     t0 = time.time()
     ref = subprocess.run(_cmd(data_root, out / "reference"), cwd=ROOT, env=_env(), capture_output=True, text=True)
     if ref.returncode != 0:
@@ -151,7 +154,7 @@ def main(argv=None) -> int:
         if res.returncode != 0:
             print(res.stdout[-2000:], res.stderr[-2000:], file=sys.stderr)
     print(f"[faults] {args.instants - failed}/{args.instants} instants: no partial file, resumed, lock taken over "
-          f"where held, results equal to the uninterrupted sweep; {time.time() - t0:.0f} s in all")
+          f"where held, results equal to the uninterrupted sweep; {time.time() - t_all:.0f} s in all")
     return 1 if failed else 0
 
 
