@@ -18,7 +18,7 @@ from pathlib import Path
 
 from srl.errors import UserError
 
-__all__ = ["WriteError", "atomic_target", "write_json", "write_text"]
+__all__ = ["WriteError", "atomic_target", "write_failure", "write_json", "write_text"]
 
 
 class WriteError(UserError, OSError):
@@ -64,3 +64,14 @@ def write_text(path: str | os.PathLike, text: str, what: str | None = None) -> P
 def write_json(path: str | os.PathLike, obj, what: str | None = None, **dumps) -> Path:
     """``path`` holding ``obj`` as JSON (``indent=2`` unless given), written atomically."""
     return write_text(path, json.dumps(obj, **{"indent": 2, **dumps}), what)
+
+
+def write_failure(path: str | os.PathLike, exc: BaseException, wall_time_s: float) -> None:
+    """A job's failure record at ``path`` (``{"status": "failed", "error", "wall_time_s"}``); on a disk that refuses
+    it (full, read-only) nothing is written: the error that stopped the job is the one to report, not this one."""
+    try:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        write_json(path, {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
+                          "wall_time_s": round(wall_time_s, 2)}, "the failure record")
+    except OSError:
+        pass

@@ -185,6 +185,15 @@ def _start_ticks(pid: int) -> int | None:
     return int(fields[19])
 
 
+def group_alive(pgid: int) -> bool:
+    """Whether any process of the process group ``pgid`` is alive (signal 0)."""
+    try:
+        os.killpg(pgid, 0)
+        return True
+    except (ProcessLookupError, PermissionError):
+        return False
+
+
 def write_pid_file(job_dir: Path, pid: int | None = None) -> Path:
     """``<job dir>/job.pid``: {"pid", "start_ticks", "host", "started" (epoch seconds)} of the job's process."""
 

@@ -59,7 +59,7 @@ import yaml
 
 from srl.files import write_json
 from sweeps.common import CONF, ROOT, Stopped, SweepError, raise_stopped, rerun_option, select
-from sweeps.folders import PID_FILE, find_jobs, write_pid_file
+from sweeps.folders import PID_FILE, find_jobs, group_alive, write_pid_file
 from sweeps.lock import SweepLock
 from sweeps.status import eta_line
 
@@ -68,14 +68,6 @@ OPTIONS = ("seeds", "columns", "total_steps", "reuse", "profile", "jobs", "data_
 STOP_GRACE_S = 20.0  # longer than sweeps.run's own (10 s): stage 1's sweeps.run ends its jobs before it could be killed
 _children: dict[int, subprocess.Popen] = {}  # the running srl-rl jobs and stage 1 (each its own process group)
 _stopping = threading.Event()
-
-
-def _group_alive(pgid: int) -> bool:
-    try:
-        os.killpg(pgid, 0)
-        return True
-    except (ProcessLookupError, PermissionError):
-        return False
 
 
 def _stop_children(grace: float = STOP_GRACE_S) -> None:
@@ -94,7 +86,7 @@ def _stop_children(grace: float = STOP_GRACE_S) -> None:
                     os.killpg(pid, signal.SIGTERM)
                 except ProcessLookupError:
                     pass
-        if all(p.poll() is not None and not _group_alive(pid) for pid, p in signalled.items()):
+        if all(p.poll() is not None and not group_alive(pid) for pid, p in signalled.items()):
             return
         if time.time() - t0 > grace:
             break

@@ -58,7 +58,16 @@ import yaml
 
 from srl.files import write_json
 from sweeps.common import CONF, ROOT, SWEEPS, Stopped, SweepError, int_option, raise_stopped, rerun_option, select
-from sweeps.folders import PID_FILE, dataset_checksum, job_key, job_state, pid_alive, read_pid_file, record_checksum
+from sweeps.folders import (
+    PID_FILE,
+    dataset_checksum,
+    group_alive,
+    job_key,
+    job_state,
+    pid_alive,
+    read_pid_file,
+    record_checksum,
+)
 from sweeps.lock import SweepLock
 from sweeps.status import eta_line, status_lines
 
@@ -273,14 +282,6 @@ def _job_pids(sweep_dir: Path) -> list[int]:
     return pids
 
 
-def _group_alive(pgid: int) -> bool:
-    try:
-        os.killpg(pgid, 0)
-        return True
-    except (ProcessLookupError, PermissionError):
-        return False
-
-
 def submitted_jobs(sweep_dir: Path, since: float | None = None) -> list[str]:
     """The ids of the jobs submitit submitted into ``<sweep dir>/.submitit`` (since ``since``, epoch seconds:
     this launch's, not an earlier run's) that have no result yet: queued or running. submitit names each job's
@@ -380,7 +381,7 @@ def stop_jobs(proc: subprocess.Popen | None, sweep_dir: Path, grace: float = STO
                 os.kill(pid, signal.SIGTERM)
             except ProcessLookupError:
                 pass
-        if not (pgid is not None and _group_alive(pgid)) and not pids and not any(map(_alive, controllers)):
+        if not (pgid is not None and group_alive(pgid)) and not pids and not any(map(_alive, controllers)):
             break
         time.sleep(0.1)
     else:
@@ -389,7 +390,7 @@ def stop_jobs(proc: subprocess.Popen | None, sweep_dir: Path, grace: float = STO
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
-        if pgid is not None and _group_alive(pgid):
+        if pgid is not None and group_alive(pgid):
             try:
                 os.killpg(pgid, signal.SIGKILL)
             except ProcessLookupError:

@@ -26,7 +26,7 @@ from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecNormalize
 
 from srl.errors import CheckpointError
-from srl.files import write_json
+from srl.files import write_failure, write_json
 from srl.rl.encoders import run_info
 from srl.rl.envs import ENCODE, make_vec_env
 from srl.rl.observations import OBSERVATIONS
@@ -145,12 +145,7 @@ def run(cfg: DictConfig) -> dict:
         return out
     except BaseException as exc:
         if not isinstance(exc, RLConfigError):
-            try:  # on a full disk the record cannot be written either: the first error is the one to see
-                run_dir.mkdir(parents=True, exist_ok=True)
-                write_json(run_dir / "rl.json", {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
-                                                 "wall_time_s": round(time.time() - t0, 2)}, "the failure record")
-            except OSError:
-                pass
+            write_failure(run_dir / "rl.json", exc, time.time() - t0)
         raise
     finally:
         if venv is not None:

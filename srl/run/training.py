@@ -17,7 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from sim.format import data_identity, jsonable
 from srl.errors import CheckpointError, check_checkpoint
-from srl.files import write_json
+from srl.files import write_failure, write_json
 from srl.methods import METHODS
 from srl.report.evaluation import evaluate_module
 from srl.run.build import (
@@ -114,12 +114,7 @@ def run(cfg: DictConfig) -> dict:
     except BaseException as exc:
         if getattr(rank_zero_only, "rank", 0) != 0:  # DDP: rank 0 records the failure
             raise
-        try:  # the failure record; on a full disk it cannot be written either, and the first error is the one to see
-            run_dir.mkdir(parents=True, exist_ok=True)
-            write_json(run_dir / "metrics.json", {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
-                                                  "wall_time_s": round(time.time() - t0, 2)}, "the failure record")
-        except OSError:
-            pass
+        write_failure(run_dir / "metrics.json", exc, time.time() - t0)
         raise
     finally:
         if any(type(lg).__name__ == "WandbLogger" for lg in loggers):
