@@ -34,6 +34,8 @@ GROUND_FLOOR = [*(str(p.relative_to(ROOT)) for room in ("srl/priors", "srl/metri
                   for p in sorted((ROOT / room).glob("*.py"))), "sim/format.py"]
 #: stems that several modules may share: they are the same kind of thing
 SHARED_STEMS = {"__init__", "registry", "cli"}
+#: documents a clone does not have (the steering notes beside the checkout), spelled so that this file cites none
+OUTSIDE_DOCS = ("DESIGN" + ".md", "../" + "shared")
 
 
 def _imports(path: Path) -> set[str]:
@@ -270,6 +272,7 @@ def test_no_file_cites_a_document_outside_the_repository():
     bad = []
     for rel in files:
         path = ROOT / rel
-        if path.suffix in (".py", ".md", ".yaml", ".toml") and path.exists() and rel != "tests/test_architecture.py":
-            bad += [f"{rel}:{i}" for i, line in enumerate(path.read_text().splitlines(), 1) if "DESIGN.md" in line]
-    assert not bad, "files citing DESIGN.md, which is not in this repository: " + ", ".join(bad)
+        if path.suffix in (".py", ".md", ".yaml", ".toml") and path.exists():
+            bad += [f"{rel}:{i}" for i, line in enumerate(path.read_text().splitlines(), 1)
+                    if any(doc in line for doc in OUTSIDE_DOCS)]
+    assert not bad, "files citing a document that is not in this repository (cite docs/ instead): " + ", ".join(bad)
