@@ -73,6 +73,17 @@ def int_option(opts: dict, key: str, default: int | None = None) -> int | None:
         raise SweepError(f"{key}={value}: expected an integer") from None
 
 
+def definition_path(name: str) -> Path:
+    """A sweep definition: ``name`` as a path to a .yaml, else ``sweeps/<name>.yaml``; unknown: a SweepError."""
+    path = Path(name)
+    if not (path.suffix in (".yaml", ".yml") and path.exists()):
+        path = SWEEPS / f"{name}.yaml"
+    if not path.exists():
+        known = ", ".join(sorted(p.stem for p in SWEEPS.glob("*.yaml")))
+        raise SweepError(f"no sweep definition {name!r} (known: {known}; or a path to a .yaml)")
+    return path
+
+
 def int_list(key: str, text: str) -> list[int]:
     """``0,1,2`` as a list of integers; anything else is the user's error, named by its key."""
     try:

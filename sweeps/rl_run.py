@@ -23,10 +23,11 @@ Options (``key=value``; anything else is an srl-rl Hydra override given to every
 Stage 1 (only when a column has ``obs: learned``): without ``reuse``, the representations' sweep
 ``python -m sweeps.run <representations.sweep> columns=<train columns> seeds=<seeds>`` trains them into
 ``<sweep dir>/representations`` (skipped when that folder already holds every needed ok run: a rerun into
-the same ``sweep_dir`` resumes). Stage 2: one ``srl-rl`` job per column x seed in ``<i>_<column>_s<seed>``,
-run seed by seed (every column of the first seed, then the next seed: a sweep stopped early leaves whole
-rows of seeds; its output in ``job.log``; a job whose folder already has an ok ``rl.json`` with the same
-overrides is kept).
+the same ``sweep_dir`` resumes; a definition's ``representations.from``, a list of folders, names runs trained
+already, e.g. a ladder level's: those are used and stage 1 trains the rest). Stage 2: one ``srl-rl`` job per
+column x seed in ``<i>_<column>_s<seed>``, run seed by seed (every column of the first seed, then the next
+seed: a sweep stopped early leaves whole rows of seeds; its output in ``job.log``; a job whose folder already
+has an ok ``rl.json`` with the same overrides is kept).
 Resume: running the same command again into the same ``sweep_dir`` keeps every job whose folder has an ok
 ``rl.json`` with the same overrides, and reruns failed and interrupted ones. An interrupted PPO job *restarts*
 from step 0: stable-baselines3 can save the model and its step count, but not the rollout buffer, the
@@ -128,6 +129,18 @@ def find_runs(folder: Path, needed: list[tuple[str, int]]) -> tuple[dict, list[t
     """({(train column, seed): run folder} of the ok srl-train runs under ``folder``, the needed ones missing)."""
     ok = {(j["column"], j["seed"]): Path(j["dir"]) for j in find_jobs(folder) if j["status"] == "ok"}
     return ok, [k for k in needed if k not in ok]
+
+
+def runs_from(d: dict, needed: list[tuple[str, int]]) -> dict:
+    """{(train column, seed): run folder} of the needed runs already trained in the folders the definition's
+    ``representations.from`` names (e.g. an RL point's ladder level: ``sweeps.rl_ladder``), the first folder that has
+    one winning; stage 1 trains only the others."""
+    found: dict = {}
+    for folder in (d.get("representations") or {}).get("from", []):
+        if Path(folder).is_dir():
+            ok, _ = find_runs(Path(folder), needed)
+            found.update({k: v for k, v in ok.items() if k in needed and k not in found})
+    return found
 
 
 def stage1_command(d: dict, folder: Path, needed: list[tuple[str, int]], profile: str,
@@ -252,7 +265,9 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
     sweep_dir = Path(opts.get("sweep_dir") or ROOT / "multirun" / f"{d['name']}-{stamp}").resolve()
     needed = list(dict.fromkeys((c["train"], s) for c in columns if c["obs"] == "learned" for s in seeds))
-    runs: dict = {}
+    elsewhere = {} if opts.get("reuse") else runs_from(d, needed)  # representations.from: trained already
+    train = [k for k in needed if k not in elsewhere]  # what stage 1 trains (without reuse)
+    runs: dict = dict(elsewhere)
     reps = Path(opts["reuse"]).resolve() if opts.get("reuse") else sweep_dir / "representations"
     if opts.get("reuse") and needed:  # refused before any work
         if not reps.is_dir():
@@ -282,10 +297,14 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
         write()
         say(f"{d['name']} (env {d['env']}): {len(columns)} columns x {len(seeds)} seeds = {len(expected)} srl-rl jobs "
             f"of {total} steps, {jobs} at a time; folder {sweep_dir}")
-        stage1 = stage1_command(d, reps, needed, opts.get("profile", d["representations"].get("profile", "cpu")),
-                                opts.get("data_root")) if needed else []
-        if needed:
-            say(f"representations ({', '.join(f'{c} s{s}' for c, s in needed)}): "
+        stage1 = stage1_command(d, reps, train, opts.get("profile", d["representations"].get("profile", "cpu")),
+                                opts.get("data_root")) if train else []
+        manifest["representations"]["from"] = {f"{c}_s{s}": str(p) for (c, s), p in elsewhere.items()}
+        if elsewhere:
+            say(f"representations already trained ({', '.join(f'{c} s{s}' for c, s in elsewhere)}): "
+                f"{', '.join(sorted({str(p.parent) for p in elsewhere.values()}))}")
+        if train:
+            say(f"representations ({', '.join(f'{c} s{s}' for c, s in train)}): "
                 + (f"reused from {reps}" if opts.get("reuse") else
                    f"stage 1 trains them into {reps}: python {shlex.join(stage1[1:])}"))
             if not opts.get("reuse"):
@@ -310,7 +329,7 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
         handlers = {s: signal.signal(s, raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
         _stopping.clear()
         try:
-            return _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage1, manifest, write,
+            return _run_stages(d, opts, columns, seeds, total, extra, train, reps, runs, stage1, manifest, write,
                                expected, by_seed, rerun, sweep_dir, t0)
         except Stopped as e:
             say(f"{e}: stopping every job (their folders record it; run the same command again to rerun them)")
@@ -327,8 +346,10 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
 
 def _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage1, manifest, write, expected, by_seed,
                 rerun, sweep_dir, t0) -> int:
-    if needed and not opts.get("reuse"):
+    if needed and not opts.get("reuse"):  # needed: what representations.from did not already have
+        elsewhere = runs
         runs, missing = find_runs(reps, needed) if reps.is_dir() else ({}, needed)
+        runs.update(elsewhere)
         if missing:
             say("stage 1: training the representations")
             proc = subprocess.Popen(stage1, cwd=ROOT, env=dict(os.environ, PYTHONUNBUFFERED="1"),
@@ -337,12 +358,14 @@ def _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage
             rc = proc.wait()
             _children.pop(proc.pid, None)
             runs, missing = find_runs(reps, needed)
+            runs.update(elsewhere)
             manifest["representations"]["returncode"] = rc
         else:
             say(f"stage 1: every needed run is already in {reps}")
         for c, s in missing:
             say(f"stage 1: no ok srl-train run of {c} seed {s}: its RL jobs are skipped (failed)")
-    manifest["representations"]["runs"] = {f"{c}_s{s}": str(p) for (c, s), p in runs.items() if (c, s) in needed}
+    wanted = {(n["column"], n["seed"]) for n in manifest["representations"]["needed"]}
+    manifest["representations"]["runs"] = {f"{c}_s{s}": str(p) for (c, s), p in runs.items() if (c, s) in wanted}
     todo = []
     for j in by_seed:
         col = next(c for c in columns if c["column"] == j["column"])

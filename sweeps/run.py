@@ -6,8 +6,9 @@
 The first argument is a sweep definition: a name in ``sweeps/`` (table1..table4, smoke) or a path to a
 yaml file of the same shape. A definition with ``kind: rl`` (rl_table2, rl_smoke) is an RL table, run by
 ``sweeps.rl_run`` (its own options: see there); ``kind: ladder`` a severity ladder (``sweeps.ladder``); ``kind:
-benchmark`` (``benchmark``: ``python -m sweeps.run benchmark columns=<name>``) columns on every table and the RL
-table, merged with the committed results (``sweeps.benchmark``).
+rl_ladder`` (rl_ladders) RL at points of the ladders (``sweeps.rl_ladder``); ``kind: benchmark`` (``benchmark``:
+``python -m sweeps.run benchmark columns=<name>``) columns on every table and the RL table, merged with the
+committed results (``sweeps.benchmark``).
 Options (``key=value``; anything else is passed to every job as a Hydra override):
 
   profile=cpu|pretrained|paper  per-profile overrides of the definition (default cpu)
@@ -62,10 +63,10 @@ from srl.files import write_json
 from sweeps.common import (
     CONF,
     ROOT,
-    SWEEPS,
     Stopped,
     SweepError,
     column_file,
+    definition_path,
     int_option,
     raise_stopped,
     rerun_option,
@@ -91,16 +92,6 @@ PLAN = ".plan.json"  # what each job of a rerun does (skip, resume, fresh), read
 # not part of a job's config when a rerun compares it: parallelism and memory budgets, which change no computed value
 IGNORED_KEYS = ("threads", "backbone.frozen_cache_mb")
 STOP_GRACE_S = 10.0  # after SIGTERM, the jobs get this long to record themselves before SIGKILL
-
-
-def definition_path(name: str) -> Path:
-    path = Path(name)
-    if not (path.suffix in (".yaml", ".yml") and path.exists()):
-        path = SWEEPS / f"{name}.yaml"
-    if not path.exists():
-        known = ", ".join(sorted(p.stem for p in SWEEPS.glob("*.yaml")))
-        raise SweepError(f"no sweep definition {name!r} (known: {known}; or a path to a .yaml)")
-    return path
 
 
 def load_definition(name: str, overrides: list[str] | tuple[str, ...] = ()) -> dict:
@@ -463,6 +454,13 @@ def status(argv: list[str]) -> int:
 
         print("\n".join(ladder_status(folder)), flush=True)
         return 0
+    if (folder / "rl_ladder.json").is_file():  # RL at ladder points: each point's RL sweep
+        from sweeps.rl_ladder import (
+            status_lines as rl_ladder_status,  # lazy: only for an RL-ladder folder
+        )
+
+        print("\n".join(rl_ladder_status(folder)), flush=True)
+        return 0
     if (folder / "benchmark.json").is_file():  # a benchmark: each table's sweep and the RL table's
         from sweeps.benchmark import (
             status_lines as benchmark_status,  # lazy: only for a benchmark folder
@@ -494,6 +492,12 @@ def sweep(argv: list[str] | None = None) -> int:
         )
 
         return ladder_sweep(definition_path(name), argv[1:])
+    if kind == "rl_ladder":  # RL at points of the severity ladders: one RL sweep per point (sweeps.rl_ladder)
+        from sweeps.rl_ladder import (
+            rl_ladder_sweep,  # lazy: only for an RL-ladder definition
+        )
+
+        return rl_ladder_sweep(definition_path(name), argv[1:])
     if kind == "benchmark":  # columns on every table (+ the RL table), each table a `python -m sweeps.run` of its own
         from sweeps.benchmark import (
             benchmark_sweep,  # lazy: only for a benchmark definition
