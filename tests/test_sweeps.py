@@ -61,7 +61,8 @@ def test_every_column_composes(profile, partial, finetune, tmp_path):
         assert cfg.column == column
         col = column.removesuffix("_srlzoo")  # an anchor column with srl-zoo's definitions composes as the column
         freeze = {"ground_truth": cfg.backbone.freeze, "priors5_freeze0": finetune, "pixels": cfg.backbone.freeze,
-                  "pca": cfg.backbone.freeze, "pretrained_pca": cfg.backbone.freeze}.get(col, partial)
+                  "pca": cfg.backbone.freeze, "pretrained_pca": cfg.backbone.freeze,
+                  "untrained": cfg.backbone.freeze}.get(col, partial)  # no training: freezing means nothing
         assert cfg.backbone.freeze == freeze, col
         # srl-zoo's model losses are entries of the priors' registry (priors.weights.*); the VAE is its own method
         model_losses = {"inverse", "forward_inverse", "reward_inverse", "split_ae_inverse_reward"}
