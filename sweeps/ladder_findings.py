@@ -8,6 +8,7 @@ Each ``ladder-<name>-<profile>.csv`` (``sweeps.collect_ladder``'s long format) i
 
 - the lowest level at which the four priors cluster by sequence (mean validation sequence-clustering ratio >
   :data:`CLUSTERED`), and whether the five priors stay ≤ :data:`REPAIRED` there;
+- the verdict on each of the paper's claims the definition's ``claims`` names (:data:`CLAIMS`);
 - for each prior column and each baseline, the level from which the prior column's mean validation KNN-MSE ÷ floor
   is above the baseline's at that level and every level after it ("falls behind");
 - every cell's mean and seed range, so each verdict's numbers are on the page.
@@ -80,7 +81,31 @@ CLAIMS = {  # the paper's robustness claims a ladder can test (its definition's 
              "where distractors are static but their position changes from one recorded sequence to another\")",
     "repair": "the reference point repairs it (the paper: the fifth prior helps \"avoiding the 'one cluster per "
               "data sequence' problem\")",
+    "motion": "still distractors cause the per-sequence clustering and moving ones do not (the paper's explanation: "
+              "\"the distractors are mostly static and are more difficult to filter out than the distractors of the "
+              "previous dataset that were moving randomly and were therefore easier to identify as not related to "
+              "the task\")",
 }
+
+
+def motion_verdict(cluster: dict, four: str, shown: list[int]) -> str:
+    """The ``motion`` claim on a ladder whose lowest level has still distractors and whose levels move them more and
+    more: the four priors cluster at the lowest level, and do not from some level on (to the highest)."""
+    m4 = means(cluster, four)
+    have = [lv for lv in shown if lv in m4]
+    if len(have) < 2:
+        return "not tested: fewer than two levels"
+    still, top = have[0], have[-1]
+    if m4[still] <= CLUSTERED:
+        return f"**does not hold**: with still distractors (L{still}) the four priors do not cluster: " \
+               f"{_cell(cluster, four, still)}"
+    calm = next((lv for i, lv in enumerate(have) if all(m4[x] <= CLUSTERED for x in have[i:])), None)
+    if calm is None:
+        return f"**does not hold**: the four priors cluster with moving distractors too (L{top}: " \
+               f"{_cell(cluster, four, top)})"
+    return (f"**holds**: with still distractors (L{still}) the four priors cluster by sequence "
+            f"({_cell(cluster, four, still)}); from L{calm} on, moving ones, they do not (L{calm} "
+            f"{_cell(cluster, four, calm)}" + (f"; L{top} {_cell(cluster, four, top)}" if top != calm else "") + ")")
 
 
 def claim_lines(d: dict, cluster: dict, shown: list[int]) -> list[str]:
@@ -113,6 +138,8 @@ def claim_lines(d: dict, cluster: dict, shown: list[int]) -> list[str]:
                 else:
                     verdict = f"**holds up to L{max(ok)}** (" + "; ".join(
                         f"L{lv} {_cell(cluster, five, lv)}" for lv in clustered) + ")"
+        elif claim == "motion":
+            verdict = motion_verdict(cluster, four, shown)
         else:
             raise ValueError(f"{d['name']}: unknown claim {claim!r} (known: {', '.join(CLAIMS)})")
         out.append(f"- Claim: {CLAIMS[claim]}: {verdict}.")

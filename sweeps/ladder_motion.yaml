@@ -19,6 +19,7 @@ columns:
   - {column: autoencoder, paper: autoencoder}
   - {column: pixels, paper: null}
   - {column: pca, paper: null}
+claims: [motion]  # the paper's explanation this ladder tests (sweeps/ladder_findings.py)
 # the columns the findings (sweeps/ladder_findings.py, docs/results/ladders.md) are about
 roles: {four: priors4_freeze3, five: priors5_freeze3, episode: priors5_episode, baselines: [autoencoder, pixels]}
 seeds: [0, 1, 2]

@@ -16,7 +16,7 @@ import yaml
 from sim.scenes import make_env
 from sweeps.collect_ladder import FIELDS, cells, read_csv
 from sweeps.ladder import load_ladder, reuse_check, scene_overrides
-from sweeps.ladder_findings import falls_behind, findings_page, first_clustered
+from sweeps.ladder_findings import falls_behind, findings_page, first_clustered, motion_verdict
 from sweeps.rows import read_rows
 from sweeps.run import compose_job_config
 
@@ -133,6 +133,19 @@ def test_findings_verdicts_on_a_hand_made_ladder(tmp_path):
     table[("priors5_freeze3", 2)] = {0: (2.4, 1.5), 1: (2.6, 1.6)}
     _write(path, table)
     assert "Five priors do not stay ≤ 1.3 there" in findings_page(tmp_path)
+
+
+def test_motion_verdicts_on_hand_made_levels():
+    def cl(values):  # {level: mean clustering ratio} as cells() gives them (two seeds around each mean)
+        return {"p4": {lv: {0: v - 0.05, 1: v + 0.05} for lv, v in values.items()}}
+
+    assert "**holds**" in motion_verdict(cl({0: 2.5, 1: 1.5, 2: 1.2}), "p4", [0, 1, 2])
+    assert "from L1 on" in motion_verdict(cl({0: 2.5, 1: 1.5, 2: 1.2}), "p4", [0, 1, 2])
+    assert "from L2 on" in motion_verdict(cl({0: 2.5, 1: 2.1, 2: 1.2}), "p4", [0, 1, 2])
+    assert "with still distractors (L0) the four priors do not cluster" in motion_verdict(cl({0: 1.9, 1: 1.5}), "p4",
+                                                                                          [0, 1])
+    assert "cluster with moving distractors too" in motion_verdict(cl({0: 2.5, 1: 1.5, 2: 2.2}), "p4", [0, 1, 2])
+    assert motion_verdict(cl({0: 2.5}), "p4", [0]).startswith("not tested")
 
 
 def test_committed_ladders_page_is_generated(tmp_path):
