@@ -8,10 +8,11 @@ The CSV (``<stem>.csv``; default ``<folder>/rl-ladders.csv``) has one row per po
 (``success_rate``, ``mean_return``: ``sweeps.collect_rl``); split ``job``: its ``wall_time_s``; split ``val``: the
 state the policy saw, measured on the point's dataset: ``knn_mse_ratio`` (validation KNN-MSE ÷ floor) and
 ``seq_cluster_ratio`` from the metrics.json of the srl-train run that was the job's encoder (the point sweep's
-``sweep.json`` names it), and for the ground-truth column KNN-MSE ÷ floor = 1 by definition (the floor is its own
-KNN-MSE). The markdown gives mean ± std (n) per point and column and Spearman's rank correlation between the mean
-KNN-MSE ratio and the mean success rate (then the mean return) over every (column, point) cell that has both; the
-figure the success rate per point, one bar per column with its seeds as dots. Everything is drawn from the CSV.
+``sweep.json`` names it), and for the column the definition marks ``floor: true`` (the true state) KNN-MSE ÷ floor
+= 1 by definition (the floor is its own KNN-MSE). The markdown gives mean ± std (n) per point and column and
+Spearman's rank correlation between the mean KNN-MSE ratio and the mean success rate (then the mean return) over
+every (column, point) cell that has both; the figure the success rate per point, one bar per column with its seeds
+as dots. Everything is drawn from the CSV.
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ import statistics
 import sys
 from collections import defaultdict
 from pathlib import Path
+
+import yaml
 
 from srl.files import atomic_target, write_text
 from sweeps.collect_rl import collect as collect_rl
@@ -39,9 +42,12 @@ def state_rows(point_dir: Path) -> list[dict]:
     """The val state metrics of each learned job's encoder, and ground truth's KNN-MSE ratio (1 by definition)."""
     sweep = json.loads((point_dir / "sweep.json").read_text())
     runs = (sweep.get("representations") or {}).get("runs") or {}
+    definition = Path(sweep.get("definition") or "")
+    columns = yaml.safe_load(definition.read_text())["columns"] if definition.is_file() else []
+    floor = {c["column"] for c in columns if c.get("floor")}  # the true state: the definition marks it
     out = []
     for job in sweep.get("expected", []):
-        if job.get("obs") == "ground_truth":
+        if job["column"] in floor:
             out.append({"column": job["column"], "seed": job["seed"], "split": "val", "metric": "knn_mse_ratio",
                         "value": 1.0})
             continue
@@ -184,8 +190,6 @@ def figure(rows: list[dict], out: Path, order: list[str], title: str) -> Path:
 def column_order(rows: list[dict], manifest: dict | None = None) -> list[str]:
     order = []
     if manifest and manifest.get("definition") and Path(manifest["definition"]).is_file():
-        import yaml  # lazy: only when a definition names the order
-
         order = [c["column"] for c in yaml.safe_load(Path(manifest["definition"]).read_text())["columns"]]
     return order + sorted({r["column"] for r in rows} - set(order))
 

@@ -16,7 +16,7 @@ points:
   - {point: static-L4, ladder: ladder_static, level: 4}                 # = dataset 3
   - {point: randomization-L4, ladder: ladder_randomization, level: 4}   # dataset 4's randomisation amplitude
 columns:
-  - {column: ground_truth, obs: ground_truth}                           # the true hand xyz: the ceiling
+  - {column: ground_truth, obs: ground_truth, floor: true}              # the true hand xyz: the ceiling
   - {column: priors5, obs: learned, train: priors5_freeze3}
   - {column: autoencoder, obs: learned, train: autoencoder}
   - {column: priors5_inverse, obs: learned, train: priors5_inverse}     # the dataset-2 RL table's best anchor

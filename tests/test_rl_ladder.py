@@ -108,8 +108,11 @@ def test_collector_rows_and_rank_correlation(tmp_path):
                     runs[f"priors5_freeze3_s{seed}"] = str(_train_job(
                         d / "representations" / f"{seed}_p5_s{seed}", "priors5_freeze3", seed,
                         {"knn_mse_ratio": ratio + seed, "seq_cluster_ratio": 1.5}))
-        (d / "sweep.json").write_text(json.dumps({"kind": "rl", "expected": expected,
-                                                  "representations": {"runs": runs}}))
+        (d / "definition.yaml").write_text(yaml.safe_dump({"columns": [
+            {"column": "ground_truth", "obs": "ground_truth", "floor": True},
+            {"column": "priors5", "obs": "learned", "train": "priors5_freeze3"}]}))
+        (d / "sweep.json").write_text(json.dumps({"kind": "rl", "expected": expected, "definition": str(
+            d / "definition.yaml"), "representations": {"runs": runs}}))
     assert collect_main([str(root), "--out", str(tmp_path / "out"), "--no-figure"]) == 0
     rows = read_csv(tmp_path / "out" / "rl-ladders.csv")
     with open(tmp_path / "out" / "rl-ladders.csv", newline="") as f:
@@ -146,7 +149,7 @@ def test_a_tiny_rl_ladder_end_to_end(tmp_path):
         "name": "rl_tiny", "kind": "rl_ladder", "env": "complex_3d", "total_steps": 64, "jobs": 2,
         "points": [{"point": "tiny-L0", "ladder": str(ladder), "level": 0},
                    {"point": "tiny-L1", "ladder": str(ladder), "level": 1}],
-        "columns": [{"column": "ground_truth", "obs": "ground_truth"},
+        "columns": [{"column": "ground_truth", "obs": "ground_truth", "floor": True},
                     {"column": "random", "obs": "learned", "train": "untrained"}],
         "seeds": [0], "overrides": ["env.max_steps=8", "ppo.n_steps=32", "ppo.batch_size=32", "ppo.n_epochs=1",
                                     "eval.episodes=2"]}))

@@ -3,8 +3,9 @@ every ``SubprocVecEnv`` worker builds its own scene and, with ``encode=worker``,
 encoder).
 
 ``spec`` keys: ``scene``, ``scene_kwargs`` (the scene's options, e.g. a severity knob), ``image_size``,
-``max_steps``, ``success``, ``obs`` (a name of :data:`srl.rl.observations.OBSERVATIONS`), ``state_dim``, ``run``
-(learned: the run folder), ``random`` (random: backbone, state_dim, seed), ``threads`` (torch threads per worker).
+``max_steps``, ``success``, ``actions`` (:mod:`srl.rl.actions`; absent: the scene's own), ``obs`` (a name of
+:data:`srl.rl.observations.OBSERVATIONS`), ``state_dim``, ``run`` (learned: the run folder), ``random`` (random:
+backbone, state_dim, seed), ``threads`` (torch threads per worker).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import torch
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
 from sim.scenes import make_env as make_scene
+from srl.rl.actions import with_action_set
 from srl.rl.observations import OBSERVATIONS
 from srl.rl.task import SceneTask
 from srl.rl.vec_encode import VecEncode
@@ -26,6 +28,7 @@ def make_env(spec: dict):
     """One task env: the scene, :class:`~srl.rl.task.SceneTask`, then the observation wrapper of ``spec["obs"]``."""
     torch.set_num_threads(int(spec.get("threads") or 1))
     scene = make_scene(spec["scene"], image_size=int(spec["image_size"]), **(spec.get("scene_kwargs") or {}))
+    scene = with_action_set(scene, spec.get("actions", "native"))
     env = SceneTask(scene, spec["scene"],
                     int(spec["max_steps"]), spec.get("success", "end"))
     kind = OBSERVATIONS[spec["obs"]]

@@ -28,6 +28,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 from sim.scenes import make_env as make_scene
 from srl.errors import CheckpointError
 from srl.files import write_failure, write_json
+from srl.rl.actions import ACTION_SETS, with_action_set
 from srl.rl.encoders import run_info
 from srl.rl.envs import ENCODE, make_vec_env
 from srl.rl.observations import OBSERVATIONS
@@ -55,12 +56,23 @@ def build_spec(cfg: DictConfig) -> tuple[dict, dict | None]:
     scene_kwargs = {} if scene_kwargs is None else dict(OmegaConf.to_container(scene_kwargs, resolve=True))
     spec = {"scene": str(cfg.env.scene), "image_size": int(cfg.env.image_size), "max_steps": int(cfg.env.max_steps),
             "success": str(cfg.env.success), "obs": obs, "state_dim": int(cfg.env.state_dim),
-            "threads": int(cfg.env_threads), "scene_kwargs": scene_kwargs}
+            "threads": int(cfg.env_threads), "scene_kwargs": scene_kwargs,
+            "actions": str(cfg.env.get("actions") or "native")}
+    if spec["actions"] not in ACTION_SETS:
+        raise RLConfigError(f"env.actions: expected one of {', '.join(ACTION_SETS)}, got {spec['actions']!r}")
     if scene_kwargs:  # the scene's own check of its options (e.g. a severity knob out of range): one line, now
         try:
             make_scene(spec["scene"], image_size=spec["image_size"], **scene_kwargs).close()
         except (TypeError, ValueError) as e:
             raise RLConfigError(f"env.scene_kwargs: {e}") from None
+    if spec["actions"] != "native":  # an action set the scene cannot take: one line, now (not in a worker)
+        scene = make_scene(spec["scene"], image_size=spec["image_size"], **scene_kwargs)
+        try:
+            with_action_set(scene, spec["actions"])
+        except ValueError as e:
+            raise RLConfigError(str(e)) from None
+        finally:
+            scene.close()
     info = None
     if kind.reads_run:
         if not cfg.run:
