@@ -16,7 +16,7 @@ import pytest
 
 from bench.browser import CHROMIUM, VIEWER_READY, Chromium, open_viewer
 from srl.metrics.scores import knn_indices
-from srl.report.viewer import PLOTLY_JS, project, read_page, subsample, viewer_html, write_viewer
+from srl.report.viewer import project, read_page, subsample, viewer_html, write_viewer
 
 needs_chromium = pytest.mark.skipif(not Path(CHROMIUM).exists(),
                                     reason=f"{CHROMIUM} is absent: install it with apt-get install -y chromium")

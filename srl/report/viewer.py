@@ -5,9 +5,9 @@ an HTML string), and :func:`write_viewer` (the same, written to a file). No Ligh
 :mod:`srl.report.evaluation` calls it at the end of every run and in ``srl-evaluate``, :mod:`srl.run.run_viewer`
 (``srl-viewer``) on demand.
 
-The page (one file, no server, no network, nothing beside it: the vendored plotly.js gl3d bundle and the arrays are
-inlined gzipped in base64 and unzipped by the page, the frames are embedded as JPEG sprite sheets in ``data:``
-URIs):
+The page (one file, no server, no network, nothing beside it, no library: the arrays are inlined gzipped in base64
+and unzipped by the page, the frames are embedded as JPEG sprite sheets in ``data:`` URIs, the points are drawn by
+the page's own script on plain ``<canvas>`` 2D):
 
 - left, the learned states in 3-D (2-D for ``state_dim`` 2; for ``state_dim`` > 3 the first three principal
   components of the states, with their share of the variance, or the first three dimensions with
@@ -26,19 +26,18 @@ URIs):
 Size rules (stated on the page too): at most ``max_points`` points are plotted (beyond that every s-th frame of
 each sequence, s = ceil(N / max_points)); at most ``max_thumbs`` frames are embedded, as ``thumb_size`` px JPEG
 (beyond that every t-th plotted frame of each sequence; a point without its own frame shows the nearest
-embedded frame of its sequence, and the panel says which step that is). The bundle is 1.75 MB (0.74 MB in the
-page); the weights of every part: docs/viewer.md.
+embedded frame of its sequence, and the panel says which step that is). The weights of every part: docs/viewer.md.
 
-Why plotly rather than hand-written WebGL: its ``scatter3d`` already does what the page needs (WebGL
-rendering of ~20k points, rotation/zoom, GPU picking for hover and click, colour bars); plotly.py lays out the
-figure, and the page's script (``viewer.js``) fills its points, links the two views, shows the frames, highlights
-the neighbours and runs the traversal.
+Why our own canvas-2D renderer rather than plotly.js (the page's library until issue 40): plotly's ``scatter3d`` is
+WebGL, and in a browser without a GPU (headless, a VM, a remote desktop) WebGL is software (SwiftShader): its
+bundle alone with two 60-point 3-D scenes took 2.81 s to draw on a quiet machine, above the page's whole 3 s
+budget. The page needs little of it: orthographic orbit views of points, a nearest-point search for hover and
+click, a colour bar; ``viewer.js`` draws that (docs/viewer.md says what was lost).
 """
 
 from __future__ import annotations
 
 import base64
-import functools
 import gzip
 import html
 import io
@@ -64,6 +63,10 @@ ATLAS_COLS = 32  # thumbnails per sprite-sheet row; a sheet holds ATLAS_COLS² o
 MAX_SLIDERS = 32  # the latent traversal's sliders: one per state dimension, up to this many
 _JS_TYPES = {"<f4": "Float32Array", "<i4": "Int32Array", "<u2": "Uint16Array", "|u1": "Uint8Array",
              "|i1": "Int8Array"}  # the dtypes pack_arrays writes (viewer.js reads them as these typed arrays)
+# the numeric colourings' scale: matplotlib's viridis (the figures') at 17 evenly spaced points, which the page
+# interpolates linearly (within 6 levels of 255 of the full map: tests/test_viewer.py)
+VIRIDIS = ["#440154", "#48186a", "#472d7b", "#424086", "#3b528b", "#33638d", "#2c728e", "#26828e", "#21918c",
+           "#1fa088", "#28ae80", "#3fbc73", "#5ec962", "#84d44b", "#addc30", "#d8e219", "#fde725"]
 
 
 def positions_in_sequence(episode: np.ndarray) -> np.ndarray:
@@ -117,7 +120,7 @@ def _thumbnails(frames: np.ndarray, size: int, quality: int) -> list[str]:
     """JPEG sprite sheets (``data:`` URIs) of ``frames`` (n, H, W, 3) uint8, each resized to ``size`` px, in rows of
     ``ATLAS_COLS``; one sheet per ATLAS_COLS² frames. One JPEG per sheet, not per frame: a per-frame JPEG header
     (~600 bytes) would be as large as a small frame's data."""
-    from PIL import Image  # lazy: plotly and PIL (slow imports), only when a viewer page is written
+    from PIL import Image  # lazy: PIL (a slow import), only when a viewer page is written
 
     per = ATLAS_COLS * ATLAS_COLS
     out = []
@@ -144,40 +147,10 @@ def _view_coords(x: np.ndarray, step: np.ndarray, mode: str) -> tuple[np.ndarray
     return coords, what, axes
 
 
-def _figure(dim_l: int, dim_g: int, axes_l: list[str], axes_g: list[str], titles: list[str]) -> dict:
-    """The figure as plotly JSON with its point traces empty: the page fills traces 0 and 1 (the learned states, the
-    ground truth) from its arrays, so that no coordinate is written twice. 2-D views are SVG ``scatter`` (the gl3d
-    bundle has no ``scattergl``)."""
-    import plotly.graph_objects as go  # lazy: plotly and PIL (slow imports), only when a viewer page is written
-    import plotly.io as pio
-    from plotly.subplots import make_subplots
-
-    dims = [dim_l, dim_g]
-    specs = [[{"type": "scene" if d == 3 else "xy"} for d in dims]]
-    fig = make_subplots(rows=1, cols=2, specs=specs, subplot_titles=titles, horizontal_spacing=0.06)
-    for col, (three, axes) in enumerate(((dim_l == 3, axes_l), (dim_g == 3, axes_g)), start=1):
-        scatter = go.Scatter3d if three else go.Scatter
-        empty = {"x": [], "y": [], **({"z": []} if three else {})}
-        fig.add_trace(scatter(mode="markers", hoverinfo="none", showlegend=False, **empty,
-                              marker={"size": 2.5 if three else 4}), row=1, col=col)
-        if three:
-            fig.update_scenes(dict(xaxis_title=axes[0], yaxis_title=axes[1], zaxis_title=axes[2], aspectmode="data",
-                                   camera={"eye": {"x": 1.45, "y": 1.45, "z": 0.9}}), row=1, col=col)
-        else:
-            fig.update_xaxes(title_text=axes[0], row=1, col=col)
-            fig.update_yaxes(title_text=axes[1], row=1, col=col, scaleanchor=None)
-    # the marks, one lines+markers trace per view (2: learned, 3: ground truth), filled by the page: the selected
-    # point joined to its neighbours, the point under the pointer, the sliders' state (one trace per view, not one
-    # per kind: each scatter3d trace adds to the page's start-up)
-    for col, three in enumerate((dim_l == 3, dim_g == 3), start=1):
-        scatter = go.Scatter3d if three else go.Scatter
-        empty = {"x": [], "y": [], **({"z": []} if three else {})}
-        fig.add_trace(scatter(hoverinfo="skip", showlegend=False, mode="lines+markers", connectgaps=False, **empty,
-                              line={"color": "#000000", "width": 4 if three else 1.5}, marker={"opacity": 1}),
-                      row=1, col=col)
-    fig.update_layout(template="plotly_white", margin={"l": 10, "r": 10, "t": 40, "b": 10}, uirevision="keep",
-                      hovermode="closest", dragmode="orbit" if 3 in dims else "zoom")
-    return json.loads(pio.to_json(fig))
+def _views(coords: list[np.ndarray], axes: list[list[str]], titles: list[str]) -> list[dict]:
+    """What the page draws of each view (learned, ground truth): its dimensions (2 or 3: a 3-D view orbits, a 2-D
+    view pans), its axis titles and its title. The coordinates themselves travel in the arrays, written once."""
+    return [{"dims": int(c.shape[1]), "axes": list(a), "title": t} for c, a, t in zip(coords, axes, titles)]
 
 
 def _reward_labels(reward_meaning) -> dict[str, str]:
@@ -236,14 +209,6 @@ def read_page(page: str) -> tuple[dict, dict[str, np.ndarray]]:
 
     data = json.loads(block("viewer-data").replace("<\\/", "</"))
     return data, unpack_arrays(data["arrays"], block("viewer-arrays"))
-
-
-@functools.lru_cache(maxsize=1)
-def plotly_bundle() -> tuple[str, int]:
-    """(base64 of the gzip of the vendored plotly.js gl3d bundle, its size in bytes): the page unzips it itself
-    (``DecompressionStream``), a third of the bytes of the inlined text."""
-    raw = PLOTLY_JS.read_bytes()
-    return base64.b64encode(gzip.compress(raw, 9, mtime=0)).decode("ascii"), len(raw)
 
 
 def viewer_html(states, ground_truth, reward, episode, frames, *, step=None, val_mask=None, k: int = 5,
@@ -305,7 +270,7 @@ def viewer_html(states, ground_truth, reward, episode, frames, *, step=None, val
     axes_g = [gt_names[i] if a.startswith("s") and a[1:].isdigit() else a
               for i, a in enumerate(axes_g)] if gt.shape[1] <= 3 else axes_g
     titles = [f"learned states ({what_l.replace('the ', '', 1)})", "ground truth"]
-    fig = _figure(learned.shape[1], gview.shape[1], axes_l, axes_g, titles)
+    views = _views([learned, gview], [axes_l, axes_g], titles)
 
     rules = []
     if stride > 1:
@@ -343,14 +308,12 @@ def viewer_html(states, ground_truth, reward, episode, frames, *, step=None, val
     index, blob = pack_arrays(arrays)
     data = {
         "n": int(m), "n_total": int(n), "k": int(kk), "d": int(d), "D": int(gt.shape[1]),
-        "three": [learned.shape[1] == 3, gview.shape[1] == 3], "gt_names": gt_names, "knn_mse": float(sq.mean()),
+        "views": views, "gt_names": gt_names, "knn_mse": float(sq.mean()),
         "thumb_size": int(thumb_size), "atlas_cols": ATLAS_COLS, "n_sheets": len(sheets), "arrays": index,
         "has_val": val_mask is not None, "traverse": traverse,
         "reward_colors": {f"{key:g}": c for key, c in REWARD_COLORS.items()}, "other_reward": OTHER_REWARD,
-        "reward_labels": _reward_labels(reward_meaning), "sequence_colors": SEQUENCE_COLORS,
-        "figure": fig, "config": {"displaylogo": False, "responsive": True},
+        "reward_labels": _reward_labels(reward_meaning), "sequence_colors": SEQUENCE_COLORS, "viridis": VIRIDIS,
     }
-    plotly_b64, plotly_raw = plotly_bundle()
     data_json = json.dumps(data).replace("</", "<\\/")
     sheets_html = "".join(f'<img id="viewer-sheet-{i}" class="sheet" alt="" src="{u}">' for i, u in enumerate(sheets))
     head_title = html.escape(f"{title} - state-space viewer" if title else "state-space viewer")
@@ -363,18 +326,17 @@ def viewer_html(states, ground_truth, reward, episode, frames, *, step=None, val
         summary=html.escape(f"learned: {what_l}; ground truth: {', '.join(gt_names)}; "
                             f"click a point: its k = {kk} nearest neighbours in learned space (KNN-MSE's k); "
                             + "; ".join(rules) + "."),
-        traverse=html.escape(traverse_what), data=data_json, arrays=blob, sheets=sheets_html, plotlyjs=plotly_b64,
+        traverse=html.escape(traverse_what), data=data_json, arrays=blob, sheets=sheets_html,
         script=_SCRIPT.read_text(encoding="utf-8").replace("</script", "<\\/script"))
     if info is not None:
         dec_bytes = 0 if decoder is None or not sliders else sum(v.nbytes for v in decoder["arrays"].values())
         info.update({"frames": n, "plotted": m, "point_stride": stride, "embedded_frames": len(thumb_rows),
                      "thumb_stride": tstride, "k": kk, "projection": what_l, "sheets": len(sheets),
                      "traversal": traverse_what,
-                     "bytes": {"page": len(page), "plotly.js (gzip, base64)": len(plotly_b64),
-                               "plotly.js (unzipped)": plotly_raw, "frames (JPEG, base64)": len(sheets_html),
+                     "bytes": {"page": len(page), "frames (JPEG, base64)": len(sheets_html),
                                "arrays (gzip, base64)": len(blob), "decoder weights (raw, in the arrays)": dec_bytes,
-                               "the rest (figure layout, script, HTML)": len(page) - len(plotly_b64)
-                               - len(sheets_html) - len(blob)}})
+                               "the rest (script, HTML, view descriptions)": len(page) - len(sheets_html)
+                               - len(blob)}})
     return page
 
 
@@ -387,6 +349,5 @@ def write_viewer(path, *args, **kwargs) -> Path:
 
 
 _HERE = Path(__file__).resolve().parent
-_PAGE = _HERE / "viewer_page.html"  # the page (string.Template: $title, $summary, $figure, ...)
-_SCRIPT = _HERE / "viewer.js"  # the page's script: unzips plotly.js and the arrays, draws, links the views
-PLOTLY_JS = _HERE / "vendor" / "plotly-gl3d.min.js"  # plotly.js 4.1.1's gl3d partial bundle (MIT), vendored
+_PAGE = _HERE / "viewer_page.html"  # the page (string.Template: $title, $summary, $data, ...)
+_SCRIPT = _HERE / "viewer.js"  # the page's script: unzips the arrays, draws the views, links them
