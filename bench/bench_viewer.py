@@ -6,14 +6,17 @@ Each size is a synthetic representation of that many 64 px frames in sequences o
 3: 26 x 200 = 5 200 frames, dataset 4: 75 x 250 = 18 750): ground truth on a random walk, the states a noisy
 linear map of it. ``--data``: the frames are a real dataset's, cycled (JPEG size depends on the picture: the
 rendered scenes are what matters); without it, synthetic frames (a square on a textured background). Load time:
-``performance.now()`` when the page is ready (plotly drew both views, the frames decoded), from navigation, in a
-fresh headless Chromium (software WebGL, SwiftShader); "hover + select": the page hovering and selecting a point
-itself (``#selftest``); "one traversal step": moving a slider, the decoded (when there is a decoder) and the nearest
-frame redrawn. Each page is written without and with a decoder (an untrained 64 px ConvDecoder of state_dim 3: the
-weights of a table-3 autoencoder's or VAE's). Every page is loaded ``--repeat`` times, interleaved with two baselines
-loaded in the same rounds: the vendored gl3d bundle alone and the full plotly.min.js alone (each with two scatter3d
-scenes of 60 points); the medians are printed with their ratio to the gl3d bundle alone. Needs /usr/bin/chromium
-(apt-get install -y chromium)."""
+``performance.now()`` when the page is ready (both views drawn on their canvases, the frames decoded), from
+navigation, in a fresh headless Chromium; "hover + select": the page hovering and selecting a point itself, the marks
+drawn (``#selftest``); "one traversal step": moving a slider, the decoded (when there is a decoder) and the nearest
+frame and the cursor redrawn. Each page is written without and with a decoder (an untrained 64 px ConvDecoder of
+state_dim 3: the weights of a table-3 autoencoder's or VAE's). Every page is loaded ``--repeat`` times, interleaved
+with three baselines loaded in the same rounds: an empty page (the status element set ready by an inline script: the
+browser's own start-up), plotly.js's gl3d bundle alone (the viewer's library until issue 40, kept in
+``bench/assets/`` for this row) and the full plotly.min.js alone (the viewer's library before that; plotly.py's copy,
+skipped with a note when plotly is not installed), each plotly page with two scatter3d scenes of 60 points and
+nothing else (software WebGL, SwiftShader); the medians are printed with their ratio to the gl3d bundle alone and to
+the empty page. Needs /usr/bin/chromium (apt-get install -y chromium)."""
 
 from __future__ import annotations
 
@@ -28,10 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.browser import Chromium, open_viewer
-from srl.report.viewer import PLOTLY_JS, write_viewer
+from bench.browser import VIEWER_READY, Chromium, open_viewer
+from srl.report.viewer import write_viewer
 
 SEQUENCES = {60: (4, 15), 1200: (20, 60), 5200: (26, 200), 18750: (75, 250)}
+GL3D = Path(__file__).resolve().parent / "assets" / "plotly-gl3d.min.js"  # plotly.js 4.1.1's gl3d bundle (MIT)
+GL3D_ROW, EMPTY_ROW = "plotly.js gl3d bundle alone (the viewer's library until #40)", "an empty page"
 
 
 def representation(n: int, frames_from: np.ndarray | None, seed: int = 0):
@@ -68,12 +73,43 @@ def bundle_alone(out: Path, bundle: str, name: str) -> Path:
     return path
 
 
+def empty_page(out: Path) -> Path:
+    """A page with the viewer's status element and nothing else, set ready by an inline script: what a fresh
+    browser takes to show any local page, the floor under every row."""
+    path = out / "empty.html"
+    path.write_text("<!DOCTYPE html><html><head><meta charset='utf-8'></head><body>"
+                    "<span id='viewer-status' data-state='loading'></span><div id='viewer-legend'></div><script>"
+                    "var s = document.getElementById('viewer-status'); s.setAttribute('data-load-ms', "
+                    "performance.now().toFixed(0)); s.setAttribute('data-state', 'ready');</script></body></html>",
+                    encoding="utf-8")
+    return path
+
+
 def load_alone(path: Path) -> dict:
     with Chromium() as b:
+        if path.name == "empty.html":
+            res = b.open(path.resolve().as_uri(), VIEWER_READY)
+            if not res["value"] or res["value"]["state"] != "ready":
+                raise SystemExit(f"{path}: not ready: {res}")
+            return {"ms": float(res["value"]["load_ms"]), "cpu_seconds": res["cpu_seconds"]}
         res = b.open(path.resolve().as_uri(), "document.title.indexOf('drawn') === 0 ? document.title : null")
     if not res["value"]:
         raise SystemExit(f"{path}: not drawn: {res}")
     return {"ms": float(res["value"].split()[1]), "cpu_seconds": res["cpu_seconds"]}
+
+
+def baselines(out: Path) -> dict[str, Path]:
+    """The pages each viewer load is set beside (module docstring); the full plotly.min.js only where plotly.py
+    is installed (it is no dependency of the project since issue 40)."""
+    alone = {EMPTY_ROW: empty_page(out), GL3D_ROW: bundle_alone(out, GL3D.read_text(encoding="utf-8"), "gl3d-alone")}
+    try:
+        from plotly.offline import get_plotlyjs  # lazy: plotly, optional (the bench's baseline row only)
+    except ImportError:
+        print("(plotly is not installed: the row 'full plotly.min.js alone' is skipped)")
+    else:
+        alone["full plotly.min.js alone (the viewer's library before #40)"] = bundle_alone(out, get_plotlyjs(),
+                                                                                            "full-alone")
+    return alone
 
 
 def random_decoder(seed: int = 0):
@@ -102,10 +138,7 @@ def main(argv=None) -> int:
         frames_from = np.asarray(load_dataset(args.data).frames)
     out = Path(args.out or tempfile.mkdtemp(prefix="bench-viewer-"))
     out.mkdir(parents=True, exist_ok=True)
-    from plotly.offline import get_plotlyjs
-
-    alone = {"gl3d bundle alone (the viewer's)": bundle_alone(out, PLOTLY_JS.read_text(encoding="utf-8"), "gl3d-alone"),
-             "full plotly.min.js alone (the viewer before #40)": bundle_alone(out, get_plotlyjs(), "full-alone")}
+    alone = baselines(out)
     pages, weights = {}, []
     decoder = random_decoder()
     for n in (int(s) for s in args.sizes.split(",")):
@@ -121,16 +154,16 @@ def main(argv=None) -> int:
             pages[name] = path
             weights.append((n, dec is not None, info, write_s))
     print("Weights (MB; base64 where inlined):\n")
-    print("| frames | decoder | plotted | frames embedded | viewer.html | plotly.js | frames (JPEG) | arrays | "
+    print("| frames | decoder | plotted | frames embedded | viewer.html | frames (JPEG) | arrays | "
           "of which decoder (raw int8 + scales) | the rest | write |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for n, dec, info, write_s in weights:
         b = info["bytes"]
         print(f"| {n} | {'yes' if dec else 'no'} | {info['plotted']} | {info['embedded_frames']} "
-              f"(every {info['thumb_stride']}) | {b['page'] / 1e6:.2f} | {b['plotly.js (gzip, base64)'] / 1e6:.2f} | "
+              f"(every {info['thumb_stride']}) | {b['page'] / 1e6:.2f} | "
               f"{b['frames (JPEG, base64)'] / 1e6:.2f} | {b['arrays (gzip, base64)'] / 1e6:.2f} | "
               f"{b['decoder weights (raw, in the arrays)'] / 1e6:.2f} | "
-              f"{b['the rest (figure layout, script, HTML)'] / 1e6:.3f} | {write_s:.1f} s |")
+              f"{b['the rest (script, HTML, view descriptions)'] / 1e6:.3f} | {write_s:.1f} s |")
     loads = {name: [] for name in [*alone, *pages]}
     extra = {name: [] for name in pages}
     for _ in range(args.repeat):  # interleaved: each round loads every page once, the baselines first
@@ -142,22 +175,24 @@ def main(argv=None) -> int:
                 raise SystemExit(f"{path}: {res}")
             loads[name].append({"ms": res["load_ms"], "cpu_seconds": res["cpu_seconds"]})
             extra[name].append(res)
-    base = statistics.median(r["ms"] for r in loads["gl3d bundle alone (the viewer's)"])
+    base = statistics.median(r["ms"] for r in loads[GL3D_ROW])
+    empty = statistics.median(r["ms"] for r in loads[EMPTY_ROW])
     print(f"\nLoad, median of {args.repeat} (fresh headless Chromium each; ready = performance.now() from "
           "navigation):\n")
-    print("| page | ready (median; min-max) | / gl3d bundle alone | plotly.js parsed | figure drawn | "
+    print("| page | ready (median; min-max) | / gl3d bundle alone | / empty page | arrays unzipped | views drawn | "
           "browser CPU to ready | hover + select | one traversal step |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name, rs in loads.items():
         ms = [r["ms"] for r in rs]
         med = statistics.median(ms)
         cpu = statistics.median(r["cpu_seconds"] for r in rs)
-        row = f"| {name} | {med / 1000:.2f} s ({min(ms) / 1000:.2f}-{max(ms) / 1000:.2f}) | {med / base:.2f} |"
+        row = (f"| {name} | {med / 1000:.2f} s ({min(ms) / 1000:.2f}-{max(ms) / 1000:.2f}) | {med / base:.2f} | "
+               f"{med / max(empty, 1):.2f} |")
         if name in extra:
             ex = extra[name]
-            mark = {key: statistics.median(r["marks"][key] for r in ex) / 1000 for key in ("plotly.js", "figure")}
+            mark = {key: statistics.median(r["marks"][key] for r in ex) / 1000 for key in ("arrays", "figure")}
             tv = statistics.median(r["traverse"]["ms"] for r in ex)
-            row += (f" {mark['plotly.js']:.2f} s | {mark['figure']:.2f} s | {cpu:.2f} s | "
+            row += (f" {mark['arrays']:.2f} s | {mark['figure']:.2f} s | {cpu:.2f} s | "
                     f"{statistics.median(r['selftest_ms'] for r in ex):.0f} ms | {tv:.0f} ms |")
         else:
             row += f" | | {cpu:.2f} s | | |"

@@ -41,7 +41,7 @@ def test_evaluate_run_folder_writes_metrics_and_figures(trained_run, capsys):
     for fig in ("state_space_val.png", "state_space_all.png", "neighbours.png"):
         assert (trained_run / "plots" / fig).stat().st_size > 1000
     assert "val KNN-MSE" in capsys.readouterr().out
-    assert 500_000 < (trained_run / "viewer.html").stat().st_size < 2_000_000  # plotly.js (gl3d, gzip) inlined
+    assert 20_000 < (trained_run / "viewer.html").stat().st_size < 2_000_000  # frames, arrays (and a decoder)
 
 
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"{CHROMIUM} is absent: apt-get install -y chromium")

@@ -5,8 +5,6 @@ srl-viewer on real tiny runs (a run folder, a sweep folder's viewers.html)."""
 
 from __future__ import annotations
 
-import base64
-import gzip
 import json
 import re
 from pathlib import Path
@@ -60,11 +58,12 @@ def test_page_is_self_contained_and_carries_the_neighbours():
     page = viewer_html(states, gt, reward, ep, frames, step=step, val_mask=ep == 3, k=4, title="tiny",
                        gt_names=["x", "y", "z"], info=info)
     assert not re.search(r"<script[^>]+src=|<link[^>]+href=|<img[^>]+src=\"http", page)  # nothing to fetch
-    bundle = re.search(r'id="viewer-plotly">(.*?)</script>', page, re.S).group(1)
-    assert gzip.decompress(base64.b64decode(bundle)) == PLOTLY_JS.read_bytes()  # the vendored bundle, inlined
-    assert len(page) < 1_000_000 and info["bytes"]["page"] == len(page)  # a tiny run: ~0.8 MB, the bundle most of it
+    assert "plotly" not in page.lower() and 'getContext("webgl' not in page  # no library, no WebGL: canvas 2D
+    assert len(page) < 300_000 and info["bytes"]["page"] == len(page)  # a tiny run: ~0.2 MB, frames most of it
     d, a = read_page(page)
     assert d["n"] == len(ep) and d["k"] == 4 and d["gt_names"] == ["x", "y", "z"]
+    assert [(v["dims"], v["axes"]) for v in d["views"]] == [(3, ["s1", "s2", "s3"]), (3, ["x", "y", "z"])]
+    assert d["views"][1]["title"] == "ground truth" and d["views"][0]["title"].startswith("learned states")
     nn = a["nn"].reshape(-1, 4).astype(np.int64)
     np.testing.assert_array_equal(nn, knn_indices(states, k=4))  # the metric's neighbours
     sq = ((gt[nn] - gt[:, None]) ** 2).sum(-1)
@@ -114,6 +113,155 @@ def test_viewer_opens_in_headless_chromium(d, tmp_path):
     assert "reward 1: on the button" in res["legend"] and "reward -1: off the table" in res["legend"]
     tv = res["traverse"]  # no decoder: the first slider from low to high moves the nearest frame
     assert tv["before"]["decoded"] is None and tv["before"]["nearest"] != tv["after"]["nearest"], tv
+
+
+def test_viridis_stops_are_matplotlibs():
+    """The page's numeric colour scale, linear between its 17 stops, is matplotlib's viridis (the figures') to within
+    6 levels of 255."""
+    import matplotlib
+
+    from srl.report.viewer import VIRIDIS
+
+    t = np.linspace(0, 1, 2001)
+    stops = np.array([[int(h[i:i + 2], 16) for i in (1, 3, 5)] for h in VIRIDIS], dtype=np.float64)
+    x = t * (len(VIRIDIS) - 1)
+    q = np.minimum(x.astype(int), len(VIRIDIS) - 2)
+    lin = stops[q] * (1 - (x - q))[:, None] + stops[q + 1] * (x - q)[:, None]
+    assert np.abs(lin - matplotlib.colormaps["viridis"](t)[:, :3] * 255).max() < 6
+
+
+# The renderer's analytic page: six well-separated points, the learned view 3-D (box lo (0,0,0), hi (2,1,1): mid
+# (1, .5, .5), unit 1/2; point 5 is the box's centre), the ground truth 2-D; one reward colour per point.
+R_STATES = np.array([[0, 0, 0], [2, 0, 0], [0, 1, 0], [0, 0, 1], [2, 1, 1], [1, 0.5, 0.5]], dtype=np.float32)
+R_GT = np.array([[0, 0], [4, 0], [0, 2], [4, 2], [2, 1], [1, 1.5]], dtype=np.float32)
+R_REWARD = np.array([0, 1, -1, 5, 1, 0], dtype=np.float32)
+R_COLOUR = {0: (0x1f, 0x77, 0xb4), 1: (0xd6, 0x27, 0x28), -1: (0x8c, 0x8c, 0x8c), 5: (0x2c, 0xa0, 0x2c)}  # viewer.py's
+
+
+def _screen_3d(p, cam):
+    """The learned view's map (viewer.js's header comment): orthographic, one unit for all axes, turntable camera."""
+    mid, unit = np.array([1, 0.5, 0.5]), 0.5
+    az, el = cam["az"], cam["el"]
+    r = np.array([-np.sin(az), np.cos(az), 0])
+    u = np.array([-np.sin(el) * np.cos(az), -np.sin(el) * np.sin(az), np.cos(el)])
+    w = (np.asarray(p, dtype=np.float64) - mid) * unit
+    return np.stack([cam["centre"][0] + cam["scale"] * w @ r, cam["centre"][1] - cam["scale"] * w @ u], axis=-1)
+
+
+def _next_frame(b):
+    """Wait until the page drew its next animation frame (the renderer's redraws are coalesced into one)."""
+    b.call("Runtime.evaluate", {"expression": "new Promise(function (r) { requestAnimationFrame(function () { "
+                                              "requestAnimationFrame(function () { r(1); }); }); })",
+                                "awaitPromise": True})
+
+
+def _pixels(b, tmp_path, name):
+    from PIL import Image
+
+    return np.asarray(Image.open(b.screenshot(tmp_path / name)).convert("RGB")).astype(np.int16)
+
+
+@needs_chromium
+def test_renderer_projects_picks_and_draws_points_as_the_camera_says(tmp_path):
+    """The canvas renderer with analytic answers: each point's screen position is the camera's orthographic map and
+    moves as the rotation matrix says; picking at it gives that point back; the pixel there has its colour; the
+    pointer (real DevTools mouse events) hovers, clicks, orbits by the dragged distance, pans a 2-D view by it and
+    zooms about itself; a numeric colouring's colour is Viridis at the point's value."""
+    frames = np.full((6, 16, 16, 3), 200, np.uint8)
+    path = write_viewer(tmp_path / "viewer.html", R_STATES, R_GT, R_REWARD, np.array([0, 0, 0, 1, 1, 1]), frames,
+                        k=2, gt_names=["gx", "gy"])
+    view_rect = "(function (v) { var r = document.querySelector('#viewer-view-' + v + ' .view-marks')" \
+                ".getBoundingClientRect(); return [r.left, r.top]; })"
+    with Chromium() as b:
+        res = b.open(path.resolve().as_uri(), VIEWER_READY)
+        assert res["value"]["state"] == "ready" and res["errors"] == [], res
+        b.evaluate("viewer.markerRadius(9)")
+        cam = b.evaluate("viewer.camera(0)")
+        got = np.array([b.evaluate(f"viewer.project(0, {i})") for i in range(6)])
+        np.testing.assert_allclose(got, _screen_3d(R_STATES, cam), atol=1e-3)
+        np.testing.assert_allclose(got[5], cam["centre"], atol=1e-3)  # the box's centre is the view's
+        rot = b.evaluate("viewer.rotate(0, 0.7, -0.3)")
+        assert rot["az"] == pytest.approx(cam["az"] + 0.7) and rot["el"] == pytest.approx(cam["el"] - 0.3)
+        assert rot["scale"] == pytest.approx(cam["scale"])  # the fit does not depend on the rotation
+        after = np.array([b.evaluate(f"viewer.project(0, {i})") for i in range(6)])
+        np.testing.assert_allclose(after, _screen_3d(R_STATES, rot), atol=1e-3)
+        assert np.abs(after[:5] - got[:5]).max() > 30 and np.allclose(after[5], got[5], atol=1e-3)
+        for v, pts in ((0, after), (1, np.array([b.evaluate(f"viewer.project(1, {i})") for i in range(6)]))):
+            for i, (x, y) in enumerate(pts):
+                assert b.evaluate(f"viewer.pick({v}, {x + 4}, {y - 3})") == i  # on the marker: that point
+            assert b.evaluate(f"viewer.pick({v}, 2, 2)") is None  # nothing near the corner
+        gt_px = np.array([b.evaluate(f"viewer.project(1, {i})") for i in range(6)])
+        (x0, y0), x1, y2 = gt_px[0], gt_px[1, 0], gt_px[2, 1]  # 2-D: each axis linear (gx 0-4, gy 0-2), y up
+        assert x1 > x0 + 100 and y2 < y0 - 100
+        want = np.stack([x0 + (x1 - x0) * R_GT[:, 0] / 4, y0 + (y2 - y0) * R_GT[:, 1] / 2], axis=1)
+        np.testing.assert_allclose(gt_px, want, atol=1e-3)
+        # the pixels at the points have their colours (the ground-truth view: no mark there yet)
+        img = _pixels(b, tmp_path, "points.png")
+        ox, oy = b.evaluate(view_rect + "(1)")
+        for i, (x, y) in enumerate(gt_px):
+            assert np.abs(img[round(oy + y), round(ox + x)] - R_COLOUR[int(R_REWARD[i])]).max() <= 3, i
+        lx, ly = b.evaluate(view_rect + "(0)")  # the learned view: point 0 lies under the sliders' state (cyan)
+        assert np.abs(img[round(ly + after[0, 1]), round(lx + after[0, 0])] - (0x00, 0xc8, 0xff)).max() <= 3
+        for i in range(1, 5):
+            assert np.abs(img[round(ly + after[i, 1]), round(lx + after[i, 0])] - R_COLOUR[int(R_REWARD[i])]).max() <= 3
+
+        def mouse(kind, x, y, **kw):
+            b.call("Input.dispatchMouseEvent", {"type": kind, "x": float(x), "y": float(y), **kw})
+
+        # hover and click with real mouse events
+        mouse("mouseMoved", ox + gt_px[3, 0] + 2, oy + gt_px[3, 1] + 2)
+        _next_frame(b)
+        assert b.evaluate("document.getElementById('viewer-hover-info').textContent").startswith("frame 3 ")
+        mouse("mousePressed", ox + gt_px[4, 0], oy + gt_px[4, 1], button="left", clickCount=1)
+        mouse("mouseReleased", ox + gt_px[4, 0], oy + gt_px[4, 1], button="left", clickCount=1)
+        assert b.evaluate("document.getElementById('viewer-pick-info').textContent").startswith("frame 4 ")
+        _next_frame(b)
+        img = _pixels(b, tmp_path, "selected.png")
+        nb = read_page(path.read_text())[1]["nn"][4 * 2:4 * 2 + 2]
+        assert np.abs(img[round(oy + gt_px[4, 1]), round(ox + gt_px[4, 0])]).max() <= 3  # selected: black
+        for j in nb:
+            assert np.abs(img[round(oy + gt_px[j, 1]), round(ox + gt_px[j, 0])] - (0xff, 0xd4, 0x00)).max() <= 3
+        # a drag orbits the 3-D view by 0.008 rad a pixel, and pans the 2-D view by the dragged pixels
+        c0 = b.evaluate("viewer.camera(0)")
+        x0, y0 = lx + 40, ly + 40
+        mouse("mousePressed", x0, y0, button="left", clickCount=1)
+        for step in range(1, 6):
+            mouse("mouseMoved", x0 + 10 * step, y0 - 4 * step, button="left", buttons=1)
+        mouse("mouseReleased", x0 + 50, y0 - 20, button="left", clickCount=1)
+        c1 = b.evaluate("viewer.camera(0)")
+        assert c1["az"] == pytest.approx(c0["az"] - 50 * 0.008) and c1["el"] == pytest.approx(c0["el"] - 20 * 0.008)
+        assert b.evaluate("document.getElementById('viewer-pick-info').textContent").startswith("frame 4 ")  # no click
+        mouse("mousePressed", ox + 30, oy + 30, button="left", clickCount=1)
+        for step in range(1, 5):
+            mouse("mouseMoved", ox + 30 + 6 * step, oy + 30 + 5 * step, button="left", buttons=1)
+        mouse("mouseReleased", ox + 54, oy + 50, button="left", clickCount=1)
+        panned = np.array([b.evaluate(f"viewer.project(1, {i})") for i in range(6)])
+        np.testing.assert_allclose(panned - gt_px, np.tile([24, 20], (6, 1)), atol=1e-3)
+        # the wheel zooms about the pointer: the point under it stays, the others move away from it
+        at = np.floor([ox + panned[2, 0], oy + panned[2, 1]])  # on point 2 (events land on whole pixels)
+        mouse("mouseWheel", *at, deltaX=0, deltaY=-200)
+        _next_frame(b)
+        zoomed = np.array([b.evaluate(f"viewer.project(1, {i})") for i in range(6)])
+        assert b.evaluate("viewer.camera(1)")["zoom"] == pytest.approx(np.exp(0.3))
+        at -= [ox, oy]
+        np.testing.assert_allclose(zoomed, at + (panned - at) * np.exp(0.3), atol=1e-3)
+        assert np.abs(zoomed[2] - panned[2]).max() < 0.5 and np.abs(zoomed - panned).max() > 20
+        assert b.evaluate("viewer.reset(1)")["zoom"] == 1
+        # a numeric colouring: each point Viridis at its value (here the ground truth's x: 0, 4, 0, 4, 2, 1 of 0-4)
+        b.evaluate("viewer.colour('gt0')")
+        gt_px = np.array([b.evaluate(f"viewer.project(1, {i})") for i in range(6)])  # the colour bar takes room
+        b.evaluate("viewer.clear()")
+        _next_frame(b)
+        img = _pixels(b, tmp_path, "viridis.png")
+        from srl.report.viewer import VIRIDIS
+
+        stops = np.array([[int(h[i:i + 2], 16) for i in (1, 3, 5)] for h in VIRIDIS])
+        for i, want in enumerate([stops[0], stops[16], stops[0], (255, 0, 255), stops[8], stops[4]]):
+            assert np.abs(img[round(oy + gt_px[i, 1]), round(ox + gt_px[i, 0])] - want).max() <= 3, i  # 3: hovered
+        c1 = b.evaluate("viewer.camera(1)")  # the colour bar: 60 % of the height, its middle Viridis' middle stop
+        assert np.abs(img[round(oy + c1["height"] * 0.5), round(ox + c1["width"] - 63)] - stops[8]).max() <= 3
+        assert "ground truth: gx" in b.evaluate("document.getElementById('viewer-colour').selectedOptions[0].text")
+        assert b.errors() == []
 
 
 def test_results_md_links_each_jobs_viewer(tmp_path):

@@ -4,10 +4,10 @@
   ``states.npz``, the figures, ``viewer.html``);
 - :mod:`srl.report.callbacks`: the per-epoch KNN-MSE (and state-space plot) callback;
 - :mod:`srl.report.plots`: the figures; :mod:`srl.report.loggers`: TensorBoard's HParams and figure logging;
-- :mod:`srl.report.viewer` (with ``viewer.js``, ``viewer_page.html`` and the vendored plotly.js gl3d bundle in
-  ``vendor/``): the interactive state-space page; :mod:`srl.report.decoder_export`: a run's decoder in int8 for the
+- :mod:`srl.report.viewer` (with ``viewer.js``, its own canvas renderer, and ``viewer_page.html``): the
+  interactive state-space page; :mod:`srl.report.decoder_export`: a run's decoder in int8 for the
   page's latent traversal.
 
-Rules: Lightning callbacks and loggers, matplotlib, plotly; no Hydra or OmegaConf (nothing here reads the config);
+Rules: Lightning callbacks and loggers, matplotlib, PIL; no Hydra or OmegaConf (nothing here reads the config);
 of ``srl``: the metrics, the methods' modules it evaluates, the backbones' preprocessing.
 """

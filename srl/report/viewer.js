@@ -29,13 +29,13 @@ var marks = {pick: [], hover: null};  // the selected point and its neighbours; 
 // A view maps a point x (2 or 3 coordinates) to its canvas (CSS px, y down) by an affine map, X = ax.x + bx,
 // Y = ay.x + by, and in 3-D gives it a depth Z = az.x (larger: nearer the eye). 3-D: orthographic, aspect "data"
 // (w = (x - mid) * unit, one unit for all axes: 1 / the largest range), a turntable orbit about the third axis (up, as
-// in plotly's scenes): eye direction e = (cos el cos az, cos el sin az, sin el), screen right r = (-sin az, cos az, 0),
+// in the 3-D views before issue 40): eye direction e = (cos el cos az, cos el sin az, sin el), screen right r = (-sin az, cos az, 0),
 // screen up u = e x r = (-sin el cos az, -sin el sin az, cos el); X = cx + panX + s w.r, Y = cy + panY - s w.u,
 // s = zoom * fit, fit putting the box's bounding sphere inside the plot area whatever the rotation. 2-D: each axis
-// scaled to the plot area (as plotly's 2-D views, not equal aspect), then zoom and pan.
+// scaled to the plot area (as the 2-D views before issue 40: not equal aspect), then zoom and pan.
 // Points are drawn into one ImageData (a disc stamp per point, back to front in 3-D: a counting sort of the depths
 // on every rotation, O(n)), the axes on a canvas below, the marks on a canvas above (hover redraws only those).
-var PI = Math.PI, DEFAULT_CAM = {az: PI / 4, el: Math.atan2(0.9, 1.45 * Math.SQRT2), zoom: 1, panX: 0, panY: 0};  // plotly's eye (1.45, 1.45, 0.9)
+var PI = Math.PI, DEFAULT_CAM = {az: PI / 4, el: Math.atan2(0.9, 1.45 * Math.SQRT2), zoom: 1, panX: 0, panY: 0};  // the eye (1.45, 1.45, 0.9) of before
 var PROJ = 1, POINTS = 2, AXES = 4, MARKS = 8, ALL = 15, GRID = 8;  // what a redraw redoes; GRID: the pick grid's cell, px
 var dpr = window.devicePixelRatio || 1, radius = null;  // the markers' radius (CSS px); null: by the number of points
 var PC = new Uint32Array(n), numeric = null;  // each point's colour (RGBA bytes as a little-endian uint32); the colour bar
@@ -193,20 +193,21 @@ function drawBox(ctx, V, M, b, names) {
       var a = S[m], e = S[m | (1 << j)], mid3 = corner(m); mid3[j] = b.mid[j];
       var sc = j < 2 ? (m & 4 ? -1e9 : dot(M.az, mid3)) : -(a[0] + e[0]) / 2;
       if (sc > score) { score = sc; best = m; } }
-    var p0 = corner(best), p1 = corner(best | (1 << j)), s0 = S[best], s1 = S[best | (1 << j)];
+    var p0 = corner(best), s0 = S[best], s1 = S[best | (1 << j)];
     var mx = (s0[0] + s1[0]) / 2, my = (s0[1] + s1[1]) / 2, ox = mx - centre[0], oy = my - centre[1], ol = Math.hypot(ox, oy) || 1;
     ox /= ol; oy /= ol;  // outward, away from the box's centre on the screen
     ctx.strokeStyle = "#666"; ctx.beginPath(); ctx.moveTo(s0[0], s0[1]); ctx.lineTo(s1[0], s1[1]); ctx.stroke();
-    var ticks = niceTicks(b.lo[j], b.hi[j], 4), len = Math.hypot(s1[0] - s0[0], s1[1] - s0[1]);
-    if (len > 40) ticks.v.forEach(function (t) { var p = p0.slice(); p[j] = t; var s = toScreen(M, p);
+    var len = Math.hypot(s1[0] - s0[0], s1[1] - s0[1]), ticks = niceTicks(b.lo[j], b.hi[j], Math.max(2, Math.min(5, len / 70)));
+    if (len > 50) ticks.v.forEach(function (t) { var p = p0.slice(); p[j] = t; var s = toScreen(M, p);  // a
+      // foreshortened axis (seen end-on) gets no ticks: their labels would pile up
       ctx.beginPath(); ctx.moveTo(s[0], s[1]); ctx.lineTo(s[0] + ox * 4, s[1] + oy * 4); ctx.stroke();
       text(ctx, t.toFixed(ticks.dec), s[0] + ox * 14, s[1] + oy * 12, "center", "middle"); });
-    text(ctx, names[j], mx + ox * 34, my + oy * 30, "center", "middle", "bold 12px sans-serif");
-    void p1;
+    text(ctx, names[j], Math.max(16, Math.min(V.W - 16, mx + ox * 34)), Math.max(10, Math.min(V.H - 10, my + oy * 30)),
+      "center", "middle", "bold 12px sans-serif");
   }
 }
 function drawFrame(ctx, V, M, b, names) {
-  var P = plotArea(V), j, fx = M.ax[0], fy = M.ay[1];
+  var P = plotArea(V), fx = M.ax[0], fy = M.ay[1];
   var xlo = (P.x0 - M.bx) / fx, xhi = (P.x1 - M.bx) / fx, ylo = (P.y1 - M.by) / fy, yhi = (P.y0 - M.by) / fy;  // visible
   ctx.strokeStyle = "#eee"; ctx.lineWidth = 1;
   var tx = niceTicks(xlo, xhi, 6), ty = niceTicks(ylo, yhi, 6);
@@ -220,7 +221,6 @@ function drawFrame(ctx, V, M, b, names) {
   text(ctx, names[0], (P.x0 + P.x1) / 2, P.y1 + 22, "center", "top", "bold 12px sans-serif");
   ctx.save(); ctx.translate(14, (P.y0 + P.y1) / 2); ctx.rotate(-PI / 2);
   text(ctx, names[1], 0, 0, "center", "middle", "bold 12px sans-serif"); ctx.restore();
-  void j;
 }
 function drawColourBar(ctx, V) {  // Viridis from the colouring's min (bottom) to its max (top), 60 % of the height
   var x = V.W - 70, w = 14, y0 = V.H * 0.2, y1 = V.H * 0.8, g = ctx.createLinearGradient(0, y1, 0, y0);
@@ -338,7 +338,7 @@ function colour(what) {  // every point's colour, both views: categorical (a leg
     else { var j = Number(what.slice(2)); for (i = 0; i < n; i++) vals[i] = GT[i * D.D + j]; }
     var lo = Infinity, hi = -Infinity; for (i = 0; i < n; i++) { if (vals[i] < lo) lo = vals[i]; if (vals[i] > hi) hi = vals[i]; }
     for (i = 0; i < n; i++) PC[i] = viridis(hi > lo ? (vals[i] - lo) / (hi - lo) : 0.5);
-    numeric = {lo: lo, hi: hi, title: o[1]};  // the scale's ends: the data's, as plotly's default cmin/cmax
+    numeric = {lo: lo, hi: hi, title: o[1]};  // the scale's ends: the data's, as before issue 40
     legend.textContent = ""; }
   invalidate(views[0], POINTS); invalidate(views[1], ALL);  // the colour bar takes room in the ground-truth view
 }

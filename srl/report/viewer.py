@@ -150,7 +150,8 @@ def _view_coords(x: np.ndarray, step: np.ndarray, mode: str) -> tuple[np.ndarray
 def _views(coords: list[np.ndarray], axes: list[list[str]], titles: list[str]) -> list[dict]:
     """What the page draws of each view (learned, ground truth): its dimensions (2 or 3: a 3-D view orbits, a 2-D
     view pans), its axis titles and its title. The coordinates themselves travel in the arrays, written once."""
-    return [{"dims": int(c.shape[1]), "axes": list(a), "title": t} for c, a, t in zip(coords, axes, titles)]
+    return [{"dims": int(c.shape[1]), "axes": list(a), "title": t}
+            for c, a, t in zip(coords, axes, titles, strict=True)]
 
 
 def _reward_labels(reward_meaning) -> dict[str, str]:
