@@ -208,6 +208,7 @@ VIEWER_READY = ("(function(){var s=document.getElementById('viewer-status');"
                 "return s && s.getAttribute('data-state') !== 'loading' ? {state: s.getAttribute('data-state'), "
                 "text: s.textContent, load_ms: Number(s.getAttribute('data-load-ms')), "
                 "selftest_ms: Number(s.getAttribute('data-selftest-ms')), "
+                "redraw_ms: Number(s.getAttribute('data-redraw-ms')), "
                 "marks: JSON.parse(s.getAttribute('data-marks') || '{}'), "
                 "frame_pixel: s.getAttribute('data-frame-pixel'), "
                 "traverse: JSON.parse(s.getAttribute('data-traverse') || 'null'), "
@@ -219,13 +220,14 @@ def open_viewer(path: str | Path, screenshot: str | Path | None = None, selftest
     """Open ``viewer.html`` (:mod:`srl.report.viewer`) in a fresh headless Chromium; with ``selftest`` the page hovers
     and selects its point number ``point`` itself (``#selftest&point=i``) and moves its first traversal slider from
     low to high. Returns the page's status ({state, text, load_ms (performance.now() at ready: from navigation, real
-    time), selftest_ms, marks, frame_pixel, traverse: the decoded and nearest frames before and after}), the
-    errors, the remote requests, the wall and CPU seconds; ``screenshot``: a PNG of the page once ready."""
+    time), selftest_ms, redraw_ms (both views redrawn once), marks, frame_pixel, traverse: the decoded and nearest
+    frames before and after}), the errors, the remote requests, the wall and CPU seconds; ``screenshot``: a PNG of the
+    page once ready."""
     url = Path(path).resolve().as_uri() + (f"#selftest&point={point}" if selftest else "")
     with Chromium(**kw) as b:
         res = b.open(url, VIEWER_READY, timeout=timeout)
         if screenshot is not None:  # also when not ready: it shows what went wrong
-            time.sleep(0.3)  # let the last WebGL frame reach the compositor
+            time.sleep(0.3)  # let the last frame reach the compositor
             res["screenshot"] = str(b.screenshot(screenshot))
     status = res.pop("value") or {"state": "timeout", "text": f"not ready after {timeout} s"}
 

@@ -152,7 +152,8 @@ function raster(V) {  // the points into the points canvas, in draw order (far t
     for (var t = 0; t < m; t++) { var x = cx + st.dx[t], y = cy + st.dy[t];
       if (!inside && (x < X0 || y < Y0 || x >= X1 || y >= Y1)) continue;
       var o = y * Wd + x, a = st.cov[t];
-      px[o] = a === 255 ? col : over(col, a, px[o]); } }
+      var dst = px[o];  // full coverage or an empty pixel: no blending
+      px[o] = a === 255 ? col : dst === 0 ? ((col & 0xffffff) | (a << 24)) >>> 0 : over(col, a, dst); } }
   ctx.putImageData(V.img, 0, 0);
 }
 function over(col, a, dst) {  // colour col at coverage a (0-255) over the pixel dst (RGBA, not premultiplied)
@@ -300,7 +301,10 @@ views.forEach(function (V) {
   V.el.querySelector(".view-reset").textContent = V.d === 3 ? "reset view" : "reset zoom";
 });
 views.forEach(function (V) { layout(V); invalidate(V, ALL); });
-if (window.ResizeObserver) new ResizeObserver(function () { views.forEach(function (V) { layout(V); invalidate(V, ALL); }); })
+if (window.ResizeObserver) new ResizeObserver(function () { views.forEach(function (V) {  // a resized window: refit
+  // (not on the observer's first call, at start: the views were just laid out, a relayout would clear them)
+  var r = V.axes.parentNode.getBoundingClientRect();
+  if (Math.round(r.width) !== V.W || Math.round(r.height) !== V.H) { layout(V); invalidate(V, ALL); } }); })
   .observe(document.getElementById("viewer-plotbox"));
 var frame = document.getElementById("viewer-frame"), fctx = frame.getContext("2d", {willReadFrequently: true});
 function drawThumb(ctx, t, w, h) {
@@ -498,6 +502,10 @@ function ready() {  // drawn and the frames decoded: the load time ends here (th
     var px = fctx.getImageData(frame.width / 2, frame.height / 2, 1, 1).data;
     status.setAttribute("data-frame-pixel", px[0] + "," + px[1] + "," + px[2] + "," + px[3]);
     status.setAttribute("data-selftest-ms", (performance.now() - t0).toFixed(1));
+    var t2 = performance.now();  // one full redraw of both views, as each step of an orbit drag makes
+    views.forEach(function (V) { V.cam.az += 0.05; invalidate(V, ALL); }); flush();
+    status.setAttribute("data-redraw-ms", (performance.now() - t2).toFixed(1));
+    views.forEach(function (V) { V.cam.az -= 0.05; invalidate(V, ALL); }); flush();
     if (T) {  // move the first slider from its low end to its high end: the decoded and the nearest frame follow
       var tv = {}, t1 = performance.now();
       setSlider(0, T.lo[0]); tv.before = {decoded: decodeState ? canvasSum(decCv) : null, nearest: nearCv.getAttribute("data-frame")};
