@@ -2,21 +2,22 @@
 
     PYTHONPATH=. python bench/bench_viewer.py [--data <dataset folder>] [--sizes 60,5200,18750] [--repeat 5]
 
-Each size is a synthetic representation of that many 64 px frames in sequences of the datasets' length (dataset
-3: 26 x 200 = 5 200 frames, dataset 4: 75 x 250 = 18 750): ground truth on a random walk, the states a noisy
-linear map of it. ``--data``: the frames are a real dataset's, cycled (JPEG size depends on the picture: the
-rendered scenes are what matters); without it, synthetic frames (a square on a textured background). Load time:
+Each size is a synthetic representation of that many 64 px frames in sequences of the datasets' length (dataset 3:
+26 x 200 = 5 200 frames, dataset 4: 75 x 250 = 18 750): ground truth on a random walk, the states a noisy linear map
+of it. ``--data``: the frames are a real dataset's, cycled (JPEG size depends on the picture: the rendered scenes
+are what matters); without it, synthetic frames (a square on a textured background). Load time:
 ``performance.now()`` when the page is ready (both views drawn on their canvases, the frames decoded), from
-navigation, in a fresh headless Chromium; "hover + select": the page hovering and selecting a point itself, the marks
-drawn (``#selftest``); "one traversal step": moving a slider, the decoded (when there is a decoder) and the nearest
-frame and the cursor redrawn. Each page is written without and with a decoder (an untrained 64 px ConvDecoder of
-state_dim 3: the weights of a table-3 autoencoder's or VAE's). Every page is loaded ``--repeat`` times, interleaved
-with three baselines loaded in the same rounds: an empty page (the status element set ready by an inline script: the
-browser's own start-up), plotly.js's gl3d bundle alone (the viewer's library until issue 40, kept in
-``bench/assets/`` for this row) and the full plotly.min.js alone (the viewer's library before that; plotly.py's copy,
-skipped with a note when plotly is not installed), each plotly page with two scatter3d scenes of 60 points and
-nothing else (software WebGL, SwiftShader); the medians are printed with their ratio to the gl3d bundle alone and to
-the empty page. Needs /usr/bin/chromium (apt-get install -y chromium)."""
+navigation, in a fresh headless Chromium; "hover + select": the page hovering and selecting a point itself, the
+marks drawn (``#selftest``); "one redraw": both views drawn anew, as each step of an orbit drag; "one traversal
+step": moving a slider, the decoded (when there is a decoder) and the nearest frame and the cursor redrawn. Each
+page is written without and with a decoder (an untrained 64 px ConvDecoder of state_dim 3: the weights of a table-3
+autoencoder's or VAE's). Every page is loaded ``--repeat`` times, interleaved with three baselines loaded in the
+same rounds: an empty page (the status element set ready by an inline script: what any local page costs this browser
+from navigation; the browser's process start-up is in the CPU column), plotly.js's gl3d bundle alone (the viewer's
+library until issue 40, kept in ``bench/assets/`` for this row) and the full plotly.min.js alone (the viewer's
+library before that; plotly.py's copy, skipped with a note when plotly is not installed), each plotly page with two
+scatter3d scenes of 60 points and nothing else (software WebGL, SwiftShader); the medians are printed with their
+ratio to the gl3d bundle alone and to the empty page. Needs /usr/bin/chromium (apt-get install -y chromium)."""
 
 from __future__ import annotations
 
@@ -180,8 +181,8 @@ def main(argv=None) -> int:
     print(f"\nLoad, median of {args.repeat} (fresh headless Chromium each; ready = performance.now() from "
           "navigation):\n")
     print("| page | ready (median; min-max) | / gl3d bundle alone | / empty page | arrays unzipped | views drawn | "
-          "browser CPU to ready | hover + select | one traversal step |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "browser CPU to ready | hover + select | one redraw (orbit step) | one traversal step |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name, rs in loads.items():
         ms = [r["ms"] for r in rs]
         med = statistics.median(ms)
@@ -193,9 +194,10 @@ def main(argv=None) -> int:
             mark = {key: statistics.median(r["marks"][key] for r in ex) / 1000 for key in ("arrays", "figure")}
             tv = statistics.median(r["traverse"]["ms"] for r in ex)
             row += (f" {mark['arrays']:.2f} s | {mark['figure']:.2f} s | {cpu:.2f} s | "
-                    f"{statistics.median(r['selftest_ms'] for r in ex):.0f} ms | {tv:.0f} ms |")
+                    f"{statistics.median(r['selftest_ms'] for r in ex):.0f} ms | "
+                    f"{statistics.median(r['redraw_ms'] for r in ex):.0f} ms | {tv:.0f} ms |")
         else:
-            row += f" | | {cpu:.2f} s | | |"
+            row += f" | | {cpu:.2f} s | | | |"
         print(row)
     print(f"\n(load average at the end: {', '.join(f'{v:.2f}' for v in os.getloadavg())})")
     return 0
