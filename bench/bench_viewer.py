@@ -12,12 +12,13 @@ marks drawn (``#selftest``); "one redraw": both views drawn anew, as each step o
 step": moving a slider, the decoded (when there is a decoder) and the nearest frame and the cursor redrawn. Each
 page is written without and with a decoder (an untrained 64 px ConvDecoder of state_dim 3: the weights of a table-3
 autoencoder's or VAE's). Every page is loaded ``--repeat`` times, interleaved with three baselines loaded in the
-same rounds: an empty page (the status element set ready by an inline script: what any local page costs this browser
-from navigation; the browser's process start-up is in the CPU column), plotly.js's gl3d bundle alone (the viewer's
-library until issue 40, kept in ``bench/assets/`` for this row) and the full plotly.min.js alone (the viewer's
-library before that; plotly.py's copy, skipped with a note when plotly is not installed), each plotly page with two
-scatter3d scenes of 60 points and nothing else (software WebGL, SwiftShader); the medians are printed with their
-ratio to the gl3d bundle alone and to the empty page. Needs /usr/bin/chromium (apt-get install -y chromium)."""
+same rounds: an empty page (the status element set ready by an inline script: what any local page costs this
+browser, from navigation to its first script; the browser's own process start-up is in no column: every time here is
+from navigation), plotly.js's gl3d bundle alone (the viewer's library until issue 40, kept in ``bench/assets/`` for
+this row) and the full plotly.min.js alone (the viewer's library before that; plotly.py's copy, skipped with a note
+when plotly is not installed), each plotly page with two scatter3d scenes of 60 points and nothing else (software
+WebGL, SwiftShader); the medians are printed with their ratio to the gl3d bundle alone and to the empty page. Needs
+/usr/bin/chromium (apt-get install -y chromium)."""
 
 from __future__ import annotations
 
