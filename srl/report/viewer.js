@@ -297,6 +297,7 @@ views.forEach(function (V) {
     V.cam.panX = (p[0] - M.cx + V.cam.panX) - (p[0] - M.cx) * f; V.cam.panY = (p[1] - M.cy + V.cam.panY) - (p[1] - M.cy) * f;
     invalidate(V, ALL); }, {passive: false});
   t.addEventListener("dblclick", function () { resetView(V); });
+  t.addEventListener("contextmenu", function (e) { e.preventDefault(); });  // right-drag pans: no menu
   V.el.querySelector(".view-reset").addEventListener("click", function () { resetView(V); });
   V.el.querySelector(".view-reset").textContent = V.d === 3 ? "reset view" : "reset zoom";
 });
