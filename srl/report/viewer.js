@@ -28,14 +28,16 @@ var marks = {pick: [], hover: null};  // the selected point and its neighbours; 
 // ---- the renderer: plain canvas 2D --------------------------------------------------------------------------------
 // A view maps a point x (2 or 3 coordinates) to its canvas (CSS px, y down) by an affine map, X = ax.x + bx,
 // Y = ay.x + by, and in 3-D gives it a depth Z = az.x (larger: nearer the eye). 3-D: orthographic, aspect "data"
-// (w = (x - mid) * unit, one unit for all axes: 1 / the largest range), a turntable orbit about the third axis (up, as
-// in the 3-D views before issue 40): eye direction e = (cos el cos az, cos el sin az, sin el), screen right r = (-sin az, cos az, 0),
-// screen up u = e x r = (-sin el cos az, -sin el sin az, cos el); X = cx + panX + s w.r, Y = cy + panY - s w.u,
-// s = zoom * fit, fit putting the box's bounding sphere inside the plot area whatever the rotation. 2-D: each axis
-// scaled to the plot area (as the 2-D views before issue 40: not equal aspect), then zoom and pan.
-// Points are drawn into one ImageData (a disc stamp per point, back to front in 3-D: a counting sort of the depths
-// on every rotation, O(n)), the axes on a canvas below, the marks on a canvas above (hover redraws only those).
-var PI = Math.PI, DEFAULT_CAM = {az: PI / 4, el: Math.atan2(0.9, 1.45 * Math.SQRT2), zoom: 1, panX: 0, panY: 0};  // the eye (1.45, 1.45, 0.9) of before
+// (w = (x - mid) * unit, one unit for all axes: 1 / the largest range), a turntable orbit about the third axis (up,
+// as in the 3-D views before issue 40): eye direction e = (cos el cos az, cos el sin az, sin el), screen right
+// r = (-sin az, cos az, 0), screen up u = e x r = (-sin el cos az, -sin el sin az, cos el);
+// X = cx + panX + s w.r, Y = cy + panY - s w.u, s = zoom * fit, the fit putting the box's bounding sphere inside the
+// plot area whatever the rotation. 2-D: each axis scaled to the plot area (as the 2-D views before issue 40: not
+// equal aspect), then zoom and pan. Points are drawn into one ImageData (a disc stamp per point, back to front in
+// 3-D: a counting sort of the depths on every rotation, O(n)), the axes on a canvas below, the marks on a canvas
+// above (hover redraws only those).
+// the camera at start: the eye (1.45, 1.45, 0.9) of the views before issue 40
+var PI = Math.PI, DEFAULT_CAM = {az: PI / 4, el: Math.atan2(0.9, 1.45 * Math.SQRT2), zoom: 1, panX: 0, panY: 0};
 var PROJ = 1, POINTS = 2, AXES = 4, MARKS = 8, ALL = 15, GRID = 8;  // what a redraw redoes; GRID: the pick grid's cell, px
 var dpr = window.devicePixelRatio || 1, radius = null;  // the markers' radius (CSS px); null: by the number of points
 var PC = new Uint32Array(n), numeric = null;  // each point's colour (RGBA bytes as a little-endian uint32); the colour bar
@@ -74,7 +76,8 @@ function mapOf(V) {  // the affine map of the header comment, from the camera an
     az = e.map(function (q) { return unit * q; });
     return {ax: ax, ay: ay, az: az, bx: cx - dot(ax, b.mid), by: cy - dot(ay, b.mid), s: s, unit: unit, cx: cx, cy: cy};
   }
-  var fx = c.zoom * Math.max(1, P.x1 - P.x0) / (b.range[0] * 1.08), fy = c.zoom * Math.max(1, P.y1 - P.y0) / (b.range[1] * 1.08);  // 4 % margins
+  // the data's range fills 1 / 1.08 of the frame: a 4 % margin on each side, no point on the frame's line
+  var fx = c.zoom * Math.max(1, P.x1 - P.x0) / (b.range[0] * 1.08), fy = c.zoom * Math.max(1, P.y1 - P.y0) / (b.range[1] * 1.08);
   ax = [fx, 0, 0]; ay = [0, -fy, 0]; az = [0, 0, 0];
   return {ax: ax, ay: ay, az: az, bx: cx - fx * b.mid[0], by: cy + fy * b.mid[1], s: c.zoom, unit: 1, cx: cx, cy: cy};
 }
@@ -230,7 +233,8 @@ function drawColourBar(ctx, V) {  // Viridis from the colouring's min (bottom) t
   ctx.fillStyle = "#444";
   var t = niceTicks(numeric.lo, numeric.hi, 5);
   t.v.forEach(function (v) { var y = y1 - (numeric.hi > numeric.lo ? (v - numeric.lo) / (numeric.hi - numeric.lo) : 0) * (y1 - y0);
-    ctx.beginPath(); ctx.moveTo(x + w, y); ctx.lineTo(x + w + 3, y); ctx.stroke(); text(ctx, v.toFixed(t.dec), x + w + 5, y, "left", "middle"); });
+    ctx.beginPath(); ctx.moveTo(x + w, y); ctx.lineTo(x + w + 3, y); ctx.stroke();
+    text(ctx, v.toFixed(t.dec), x + w + 5, y, "left", "middle"); });
   text(ctx, numeric.title, V.W - 4, y0 - 10, "right", "bottom", "bold 11px sans-serif");
 }
 function drawMarks(V) {  // the selected point (black) joined to its neighbours (yellow), the point under the pointer
