@@ -6,9 +6,11 @@
 name: rl_ladders
 kind: rl_ladder
 env: complex_3d                     # conf/env/complex_3d.yaml: dataset 3's task (continuous actions)
-# Budget (env steps, all envs together): chosen on development seeds (docs/results/ladders-protocol.md, "RL budget"):
-# the smallest of the measured points, at most 150k, at which ground truth at static level 0 reaches success >= 0.8
-total_steps: 147456
+# Budget (env steps, all envs together) and action set: chosen on development seeds 100 and 101, ground truth at static
+# level 0 (docs/results/ladders-protocol.md, "RL budget"): with continuous actions it reached 0.25 by 147 456 steps,
+# so the dataset-2 moves (env.actions=discrete, below); with them the two seeds' mean peaks at 98 304 (0.75 and 0.80)
+# and no later evaluation is higher. 98 304 = 192 PPO updates of 2 x 256 steps.
+total_steps: 98304
 jobs: 2                             # srl-rl jobs at once (each with n_envs=2 env processes), as rl_table2
 profile: cpu                        # stage 1's profile (the encoders a ladder folder lacks)
 points:
@@ -24,4 +26,4 @@ columns:
   # KNN-MSE measured on the point's own frames
   - {column: random, obs: learned, train: untrained}
 seeds: [0, 1, 2]
-overrides: []
+overrides: [env.actions=discrete]   # every job: dataset 2's 26 moves (srl/rl/actions.py)
