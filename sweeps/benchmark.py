@@ -53,7 +53,6 @@ import math
 import shlex
 import shutil
 import statistics
-import sys
 from datetime import datetime
 from pathlib import Path
 
@@ -61,7 +60,18 @@ import yaml
 
 from srl.files import write_json, write_text
 from sweeps.committed import rl_sources
-from sweeps.common import ROOT, SWEEPS, SweepError, column_file, floor_column, int_list, run_part, split_options
+from sweeps.common import (
+    ROOT,
+    SWEEPS,
+    SweepError,
+    column_file,
+    floor_column,
+    int_list,
+    record_stop,
+    run_part,
+    split_options,
+    user_errors,
+)
 from sweeps.folders import CollectError
 from sweeps.lock import SweepLock
 from sweeps.rows import FIELDS, JOB_SPLIT, WALL_TIME, read_rows
@@ -314,15 +324,8 @@ def estimate_lines(p: dict) -> list[str]:
 
 
 # ------------------------------------------------------------------------------------------ running
+@user_errors(CollectError)
 def benchmark_sweep(path: Path, argv: list[str]) -> int:
-    try:
-        return _benchmark(path, argv)
-    except (SweepError, CollectError) as e:
-        print(f"sweeps.run: error: {e}", file=sys.stderr, flush=True)
-        return 2
-
-
-def _benchmark(path: Path, argv: list[str]) -> int:
     d = load_benchmark(path)
     opts, extra = split_options(argv, OPTIONS)
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
@@ -368,10 +371,7 @@ def _benchmark(path: Path, argv: list[str]) -> int:
                   flush=True)
             rc = run_part("sweeps.run", part["args"])
             if rc >= 128:
-                manifest.update(stopped=f"signal {rc - 128}")
-                write_json(manifest_path, manifest)
-                print(f"[benchmark] stopped in {part['name']}; run the same command again to resume", flush=True)
-                return rc
+                return record_stop(manifest, manifest_path, rc, "benchmark", f"in {part['name']}")
             worst = max(worst, rc)
         board = merge(root, manifest, publish=_true(opts, "publish"))
         manifest["finished"] = datetime.now().isoformat(timespec="seconds")

@@ -4,6 +4,7 @@ error and the selection of seeds and columns. Imports nothing heavy (no torch, H
 
 from __future__ import annotations
 
+import functools
 import signal
 import subprocess
 import sys
@@ -141,6 +142,32 @@ class Stopped(Exception):
 def raise_stopped(signum, _frame):
     """Signal handler: turn SIGTERM / SIGINT into :class:`Stopped`."""
     raise Stopped(signum)
+
+
+def user_errors(*kinds: type[Exception]):
+    """Decorate a sweep kind's entry point: a :class:`SweepError` (or one of ``kinds``) is the user's mistake, one
+    line ``sweeps.run: error: ...`` on stderr and exit status 2, no traceback."""
+    def wrap(fn):
+        @functools.wraps(fn)
+        def run(*args, **kwargs) -> int:
+            try:
+                return fn(*args, **kwargs)
+            except (SweepError, *kinds) as e:
+                print(f"sweeps.run: error: {e}", file=sys.stderr, flush=True)
+                return 2
+        return run
+    return wrap
+
+
+def record_stop(manifest: dict, path: Path, rc: int, tag: str, where: str) -> int:
+    """A part stopped by a signal (exit status ``rc`` = 128 + n): the manifest at ``path`` records it, one line says
+    where and that the same command resumes; returns ``rc``."""
+    from srl.files import write_json  # lazy: the atomic writer, only when a part stopped
+
+    manifest.update(stopped=f"signal {rc - 128}")
+    write_json(path, manifest)
+    print(f"[{tag}] stopped {where}; run the same command again to resume", flush=True)
+    return rc
 
 
 def run_part(module: str, args: list[str]) -> int:

@@ -36,7 +36,18 @@ from pathlib import Path
 import yaml
 
 from srl.files import write_json, write_text
-from sweeps.common import CONF, ROOT, SweepError, column_method, int_list, run_part, select, split_options
+from sweeps.common import (
+    CONF,
+    ROOT,
+    SweepError,
+    column_method,
+    int_list,
+    record_stop,
+    run_part,
+    select,
+    split_options,
+    user_errors,
+)
 from sweeps.lock import SweepLock
 from sweeps.rows import read_rows
 from sweeps.status import status_lines as table_status
@@ -134,15 +145,8 @@ def reuse_check(level_rows: list[dict], committed: list[dict], seeds: list[int],
     return ok, lines
 
 
+@user_errors()
 def ladder_sweep(path: Path, argv: list[str]) -> int:
-    try:
-        return _ladder_sweep(path, argv)
-    except SweepError as e:
-        print(f"sweeps.run: error: {e}", file=sys.stderr, flush=True)
-        return 2
-
-
-def _ladder_sweep(path: Path, argv: list[str]) -> int:
     d = load_ladder(path)
     opts, extra = split_options(argv, OPTIONS)
     profile = opts.get("profile", "cpu")
@@ -215,10 +219,7 @@ def _ladder_sweep(path: Path, argv: list[str]) -> int:
                 entry["pieces"].append(piece)
                 if rc >= 128:  # stopped: the same command resumes
                     manifest["levels"][name] = entry
-                    manifest.update(stopped=f"signal {rc - 128}")
-                    write_json(manifest_path, manifest)
-                    print(f"[ladder] stopped at level {lv['level']}; run the same command again to resume", flush=True)
-                    return rc
+                    return record_stop(manifest, manifest_path, rc, "ladder", f"at level {lv['level']}")
                 worst = max(worst, rc)
                 if dry or piece != name or not have:
                     continue

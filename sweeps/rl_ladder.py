@@ -35,7 +35,16 @@ from pathlib import Path
 import yaml
 
 from srl.files import write_json, write_text
-from sweeps.common import CONF, ROOT, SweepError, definition_path, run_part, split_options
+from sweeps.common import (
+    CONF,
+    ROOT,
+    SweepError,
+    definition_path,
+    record_stop,
+    run_part,
+    split_options,
+    user_errors,
+)
 from sweeps.ladder import level_definition, level_name, load_ladder
 from sweeps.lock import SweepLock
 
@@ -94,15 +103,8 @@ def point_definitions(d: dict, p: dict, root: Path, ladder_dirs: dict[str, str])
     return rl, reps
 
 
+@user_errors()
 def rl_ladder_sweep(path: Path, argv: list[str]) -> int:
-    try:
-        return _rl_ladder_sweep(path, argv)
-    except SweepError as e:
-        print(f"sweeps.run: error: {e}", file=sys.stderr, flush=True)
-        return 2
-
-
-def _rl_ladder_sweep(path: Path, argv: list[str]) -> int:
     d = load(path)
     ladders = sorted({p["definition"]["name"] for p in d["points"]})
     opts, extra = split_options(argv, (*OWN, *PASSED, *ladders))
@@ -152,10 +154,7 @@ def _rl_ladder_sweep(path: Path, argv: list[str]) -> int:
             rc = run_part("sweeps.run", [str(ydef), f"sweep_dir={root / p['point']}", f"seeds={seeds}", *passed,
                                          *extra])
             if rc >= 128:
-                manifest.update(stopped=f"signal {rc - 128}")
-                write_json(manifest_path, manifest)
-                print(f"[rl-ladder] stopped at point {p['point']}; run the same command again to resume", flush=True)
-                return rc
+                return record_stop(manifest, manifest_path, rc, "rl-ladder", f"at point {p['point']}")
             worst = max(worst, rc)
         manifest["finished"] = datetime.now().isoformat(timespec="seconds")
         write_json(manifest_path, manifest)
