@@ -206,7 +206,9 @@ function drawBox(ctx, V, M, b, names) {
       // foreshortened axis (seen end-on) gets no ticks: their labels would pile up
       ctx.beginPath(); ctx.moveTo(s[0], s[1]); ctx.lineTo(s[0] + ox * 4, s[1] + oy * 4); ctx.stroke();
       text(ctx, t.toFixed(ticks.dec), s[0] + ox * 14, s[1] + oy * 12, "center", "middle"); });
-    text(ctx, names[j], Math.max(16, Math.min(V.W - 16, mx + ox * 34)), Math.max(10, Math.min(V.H - 10, my + oy * 30)),
+    ctx.font = "bold 12px sans-serif";  // the title kept whole inside the canvas: clamped by its own half width
+    var hw = ctx.measureText(names[j]).width / 2 + 3;
+    text(ctx, names[j], Math.max(hw, Math.min(V.W - hw, mx + ox * 34)), Math.max(10, Math.min(V.H - 10, my + oy * 30)),
       "center", "middle", "bold 12px sans-serif");
   }
 }
