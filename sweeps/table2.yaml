@@ -19,6 +19,12 @@ columns:
   - {column: vae, paper: null}          # not in the paper (#19): variational autoencoder (conf/method/vae.yaml)
   - {column: split_ae_inverse_reward, paper: null}  # not in the paper (#19): the S-RL Toolbox's split state (1/1/1)
   - {column: priors5_inverse, paper: null}  # not in the paper (#19): the five priors + an inverse model
+  - {column: inverse_srlzoo, paper: null}  # not in the paper (#38): inverse with srl-zoo's definitions (compat=srlzoo)
+  - {column: forward_inverse_srlzoo, paper: null}  # not in the paper (#38): forward_inverse with srl-zoo's definitions (compat=srlzoo)
+  - {column: reward_inverse_srlzoo, paper: null}  # not in the paper (#38): reward_inverse with srl-zoo's definitions (compat=srlzoo)
+  - {column: vae_srlzoo, paper: null}  # not in the paper (#38): vae with srl-zoo's definitions (compat=srlzoo)
+  - {column: split_ae_inverse_reward_srlzoo, paper: null}  # not in the paper (#38): split_ae_inverse_reward with srl-zoo's definitions (compat=srlzoo)
+  - {column: priors5_inverse_srlzoo, paper: null}  # not in the paper (#38): priors5_inverse with srl-zoo's definitions (compat=srlzoo)
 seeds: [0, 1, 2, 3, 4]        # the reported seeds (docs/results); development seeds are 100 and up
 profiles:
   cpu: [profile=cpu]

@@ -290,6 +290,65 @@ def test_knn_mse_srlzoo_high_dimensional_states_and_all_metrics():
     assert "knn_mse_srlzoo" not in all_metrics(x[:, :3], g, ep, k=3, nieqa=False)
 
 
+# ------------------------------------------------------------------------------ the denoising autoencoder's masks
+def test_occlusion_boxes_side_has_srl_zoos_mean_by_hand():
+    """L = 4, p = 0.5: c1 uniform in {0..3}, c2 uniform in [max(0, c1 - 2), min(c1 + 2, 4)); the side |c2 - c1| has
+    mean (1/4)(1/2 + 2/3 + 1 + 1) = 19/24 (c1 = 0: c2 in {0, 1}; 1: {0, 1, 2}; 2: {0..3}; 3: {1, 2, 3})."""
+    from srl.priors.decoder import occlusion_boxes
+
+    g = torch.Generator().manual_seed(0)
+    b = occlusion_boxes(200_000, 4, 4, 0.5, generator=g)
+    rows, cols = (b[:, 1] - b[:, 0]).double(), (b[:, 3] - b[:, 2]).double()
+    assert abs(rows.mean().item() - 19 / 24) < 0.01 and abs(cols.mean().item() - 19 / 24) < 0.01
+    assert bool((b[:, 0] <= b[:, 1]).all()) and bool((b[:, 2] <= b[:, 3]).all())
+    assert b.min() >= 0 and b[:, 1].max() <= 3 and b[:, 3].max() <= 3  # c2 < L: row L-1 is never inside a box
+    big = occlusion_boxes(5000, 64, 48, 0.25, generator=g)  # |c2 - c1| < L p (the range's open end)
+    assert (big[:, 1] - big[:, 0]).max() <= 16 and (big[:, 3] - big[:, 2]).max() <= 12
+    empty = occlusion_boxes(100, 8, 8, 0.0, generator=g)
+    assert bool((empty[:, 0] == empty[:, 1]).all()) and bool((empty[:, 2] == empty[:, 3]).all())
+    with pytest.raises(ValueError, match="occlusion_percentage"):
+        occlusion_boxes(1, 4, 4, 1.5)
+
+
+def test_occlude_zeroes_each_images_box_in_every_channel():
+    from srl.priors.decoder import occlude
+
+    x = torch.ones(2, 3, 4, 5)
+    y = occlude(x, torch.tensor([[1, 3, 0, 2], [0, 0, 1, 4]]))
+    assert torch.equal(x, torch.ones(2, 3, 4, 5))  # a copy
+    want = torch.ones(2, 3, 4, 5)
+    want[0, :, 1:3, 0:2] = 0  # rows 1-2, columns 0-1; the second box is empty
+    assert torch.equal(y, want) and int((y == 0).sum()) == 12
+
+
+def test_dae_with_occlusion_corrupts_only_in_training(tmp_path):
+    from srl.backbones.cnn import CNNEncoder
+    from srl.methods.autoencoder import AutoencoderModule, _options
+    from srl.priors.decoder import ConvDecoder, DenoisingAutoencoder
+
+    enc = CNNEncoder(state_dim=3, channels=(8, 8, 8, 8, 8), hidden=16)
+    dae = DenoisingAutoencoder(enc, ConvDecoder(state_dim=3, image_size=32, channels=(8, 8, 8, 8, 8)),
+                               noise_std=0.5, corruption="occlusion", occlusion_percentage=0.5)
+    x = torch.full((64, 3, 32, 32), 0.25)
+    seen = []
+    enc.register_forward_pre_hook(lambda mod, args: seen.append(args[0].detach().clone()))
+    dae.eval()(x)
+    assert torch.equal(seen[-1], x)
+    dae.train()(x)
+    changed = seen[-1] != x
+    assert bool((seen[-1][changed] == 0).all())  # only zeros, no Gaussian noise
+    assert changed.any() and bool((changed.all(dim=1) == changed.any(dim=1)).all())  # the box spans the channels
+    with pytest.raises(ValueError, match="corruption"):
+        DenoisingAutoencoder(enc, dae.decoder, corruption="blur")
+    cfg = compose_train(["method=autoencoder", "method.corruption=occlusion"], tmp_path)
+    check_config(cfg)
+    assert _options(cfg) == {"corruption": "occlusion", "occlusion_percentage": 0.5}
+    assert _options(compose_train(["method=autoencoder"], tmp_path)) == {"corruption": "gaussian",
+                                                                        "occlusion_percentage": 0.5}
+    m = AutoencoderModule(state_dim=3, image_size=32, **_options(cfg))
+    assert m.dae.corruption == "occlusion" and m.hparams.occlusion_percentage == 0.5
+
+
 # ------------------------------------------------------------------------------------- the preset and the columns
 def test_compat_preset_sets_srl_zoos_switches(tmp_path):
     cfg = compose_train(["compat=srlzoo"], tmp_path)
@@ -338,6 +397,9 @@ def test_srlzoo_columns_are_the_anchor_columns_with_the_preset(col, tmp_path):
     (["priors.definitions={reward: nope}"], "priors.definitions.reward"),
     (["priors.weights_when_on={nope: 1}"], "priors.weights_when_on.nope"),
     (["priors.definitions=3"], "priors.definitions"),
+    (["method=autoencoder", "method.corruption=blur"], "method.corruption"),
+    (["method=autoencoder", "method.corruption=occlusion", "method.occlusion_percentage=1.5"],
+     "method.occlusion_percentage"),
 ])
 def test_bad_switches_are_one_line_naming_the_key(overrides, key, tmp_path):
     cfg = compose_train(overrides, tmp_path)

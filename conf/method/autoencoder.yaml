@@ -1,6 +1,9 @@
 # Denoising autoencoder: same encoder to state_dim, decoder of 5 transposed convolutions, Gaussian input noise.
 name: autoencoder
-noise_std: 0.1         # in normalised-image units
+noise_std: 0.1         # in normalised-image units (0: a plain autoencoder, srl-zoo's "autoencoder")
+corruption: null       # null or gaussian: the Gaussian noise above; occlusion: one rectangle per image set to 0 (srl-zoo's
+                       # "dae": srl/priors/decoder.py, occlusion_boxes; noise_std unused)
+occlusion_percentage: null   # with corruption=occlusion: the box's largest side as a fraction of the image (null: 0.5, srl-zoo's)
 batch_size: 20         # frames per step (the paper: 20)
 min_steps: 3000        # train at least this many optimizer steps: epochs = max(epochs, ceil(min_steps / steps an
                        # epoch)): the small datasets give few steps an epoch at 20 frames a step (why 3000:

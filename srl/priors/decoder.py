@@ -1,8 +1,8 @@
 """The denoising-autoencoder baseline's decoder and wrapper (plain PyTorch ``nn.Module``s).
 
 * :class:`ConvDecoder` - state -> image, 5 transposed convolutions (the paper's "5 deconvolution layers").
-* :class:`DenoisingAutoencoder` - any encoder of :mod:`srl.backbones` + a decoder; Gaussian input noise in
-  training mode.
+* :class:`DenoisingAutoencoder` - any encoder of :mod:`srl.backbones` + a decoder; the input corrupted in training
+  mode: Gaussian noise (ours) or one occluded rectangle per image (:func:`occlusion_boxes`, srl-zoo's "dae").
 
 No Lightning or Hydra here; :class:`srl.methods.autoencoder.AutoencoderModule` builds them for ``method=autoencoder``.
 """
@@ -16,7 +16,9 @@ from torch import Tensor, nn
 
 from srl.backbones.base import check_state_dim
 
-__all__ = ["ConvDecoder", "DenoisingAutoencoder"]
+__all__ = ["CORRUPTIONS", "ConvDecoder", "DenoisingAutoencoder", "occlude", "occlusion_boxes"]
+
+CORRUPTIONS = ("gaussian", "occlusion")
 
 
 class ConvDecoder(nn.Module):
@@ -72,25 +74,76 @@ class ConvDecoder(nn.Module):
         return self.deconv(h)
 
 
-class DenoisingAutoencoder(nn.Module):
-    """``forward(x) -> (z, recon)``; Gaussian noise (std ``noise_std``, in normalised-input units)
-    is added to the encoder's input only in training mode.  The reconstruction target is the clean
-    ``x`` (the caller computes the loss)."""
+def occlusion_boxes(n: int, height: int, width: int, percentage: float,
+                    generator: torch.Generator | None = None) -> Tensor:
+    """One rectangle per image, as srl-zoo's denoising autoencoder draws it (araffin/srl-zoo
+    ``preprocessing/data_loader.py``, ``preprocessImage`` + ``sample_coordinates``): on each axis of size L a first
+    coordinate c1 uniform in {0..L-1}, a second c2 uniform in [max(0, c1 - L p), min(c1 + L p, L)) (bounds truncated
+    to integers, as numpy's ``randint`` does; c2 = c1 when the range is empty), the side [min, max).  Returns an
+    (n, 4) long tensor of (row0, row1, col0, col1); the box may be empty (row0 == row1)."""
+    if not 0 <= percentage <= 1:
+        raise ValueError(f"occlusion_percentage must be in [0, 1], got {percentage!r}")
+    out = torch.empty(n, 4, dtype=torch.long)
+    for axis, size in enumerate((height, width)):
+        c1 = torch.randint(0, size, (n,), generator=generator)
+        low = (c1.double() - size * percentage).clamp(min=0).long()
+        high = (c1.double() + size * percentage).clamp(max=size).long()
+        span = (high - low).clamp(min=1)
+        c2 = torch.where(high > low, low + (torch.rand(n, generator=generator, dtype=torch.float64) * span).long()
+                         .clamp(max=size - 1), c1)
+        out[:, 2 * axis] = torch.minimum(c1, c2)
+        out[:, 2 * axis + 1] = torch.maximum(c1, c2)
+    return out
 
-    def __init__(self, encoder: nn.Module, decoder: nn.Module, noise_std: float = 0.1) -> None:
+
+def occlude(x: Tensor, boxes: Tensor) -> Tensor:
+    """``x`` (n, C, H, W) with each image's box (:func:`occlusion_boxes`) set to 0 in every channel: the normalised
+    input's zero, as srl-zoo sets the box to 0 after its normalisation.  A copy; ``x`` is not changed."""
+    h, w = x.shape[-2:]
+    rows = torch.arange(h, device=x.device)
+    cols = torch.arange(w, device=x.device)
+    b = boxes.to(x.device)
+    inside_r = (rows[None] >= b[:, 0:1]) & (rows[None] < b[:, 1:2])
+    inside_c = (cols[None] >= b[:, 2:3]) & (cols[None] < b[:, 3:4])
+    mask = inside_r[:, :, None] & inside_c[:, None, :]
+    return x.masked_fill(mask[:, None], 0.0)
+
+
+class DenoisingAutoencoder(nn.Module):
+    """``forward(x) -> (z, recon)``; in training mode the encoder's input is corrupted: ``corruption="gaussian"``
+    adds Gaussian noise (std ``noise_std``, in normalised-input units; 0: a plain autoencoder),
+    ``corruption="occlusion"`` occludes one rectangle per image (``occlusion_percentage``: :func:`occlusion_boxes`;
+    srl-zoo's "dae", where ``noise_std`` is not used).  The reconstruction target is the clean ``x`` (the caller
+    computes the loss)."""
+
+    def __init__(self, encoder: nn.Module, decoder: nn.Module, noise_std: float = 0.1,
+                 corruption: str = "gaussian", occlusion_percentage: float = 0.5) -> None:
         super().__init__()
         if noise_std < 0:
             raise ValueError(f"noise_std must be >= 0, got {noise_std!r}")
+        if corruption not in CORRUPTIONS:
+            raise ValueError(f"corruption must be one of {', '.join(CORRUPTIONS)}, got {corruption!r}")
+        if not 0 <= occlusion_percentage <= 1:
+            raise ValueError(f"occlusion_percentage must be in [0, 1], got {occlusion_percentage!r}")
         self.encoder = encoder
         self.decoder = decoder
         self.noise_std = float(noise_std)
+        self.corruption = corruption
+        self.occlusion_percentage = float(occlusion_percentage)
 
     def encode(self, x: Tensor) -> Tensor:
         return self.encoder(x)
 
+    def corrupt(self, x: Tensor) -> Tensor:
+        """The encoder's input in training mode (``x`` itself in eval mode)."""
+        if not self.training:
+            return x
+        if self.corruption == "occlusion":
+            return occlude(x, occlusion_boxes(len(x), x.shape[-2], x.shape[-1], self.occlusion_percentage))
+        return x + self.noise_std * torch.randn_like(x) if self.noise_std > 0 else x
+
     def forward(self, x: Tensor) -> tuple[Tensor, Tensor]:
-        x_in = x + self.noise_std * torch.randn_like(x) if self.training and self.noise_std > 0 else x
-        z = self.encoder(x_in)
+        z = self.encoder(self.corrupt(x))
         recon = self.decoder(z)
         if recon.shape[-2:] != x.shape[-2:]:
             raise ValueError(

@@ -1,5 +1,5 @@
 # @package _global_
-# Column "forward_inverse_srlzoo" (issue 38; not in sweeps/table*.yaml yet): forward_inverse.yaml with srl-zoo's
+# Column "forward_inverse_srlzoo" (issue 38; a column of sweeps/table2.yaml and table3.yaml): forward_inverse.yaml with srl-zoo's
 # definitions (compat=srlzoo, docs/methods.md): srl-zoo's weights, inverse 2 against forward 1; KNN-MSE also its way.
 defaults:
   - /experiment/cols/forward_inverse@_here_
