@@ -1,6 +1,7 @@
 """The leaderboard of the committed results: one row per representation, one column per table and profile.
 
-    python -m sweeps.leaderboard [docs/results]      # writes leaderboard.md, leaderboard.png, claims.md and the
+    python -m sweeps.leaderboard [docs/results]      # writes leaderboard.md, leaderboard.png, claims.md,
+                                                     # srlzoo-orderings.md (sweeps.srlzoo_orderings) and the
                                                      # generated blocks of README.md in that folder
     python -m sweeps.leaderboard --check             # exit 1 when a written file differs from what it would write
 
@@ -37,7 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from srl.files import atomic_target, write_text
-from sweeps import claims
+from sweeps import claims, srlzoo_orderings
 from sweeps.collect import fmt
 from sweeps.committed import (
     RESULTS,
@@ -388,7 +389,8 @@ def outputs(folder: Path = RESULTS) -> dict[Path, str]:
     """{path: its text} of every generated markdown file of ``folder`` (README.md only when it has the blocks)."""
     folder = Path(folder)
     board = gather(folder)
-    out = {folder / MARKDOWN: leaderboard_md(board), folder / CLAIMS: claims.claims_md(folder)}
+    out = {folder / MARKDOWN: leaderboard_md(board), folder / CLAIMS: claims.claims_md(folder),
+           folder / srlzoo_orderings.PAGE: srlzoo_orderings.page(folder)}
     readme = folder / README
     if readme.exists() and begin("leaderboard") in readme.read_text():
         out[readme] = fill(readme.read_text(), blocks(board, folder), readme)

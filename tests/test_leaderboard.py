@@ -45,7 +45,8 @@ def test_the_committed_pages_are_what_the_csvs_give():
     """leaderboard.md, claims.md and README.md's generated blocks, regenerated from the committed CSVs, are the
     committed files byte for byte (run `python -m sweeps.leaderboard` after a CSV changes)."""
     texts = leaderboard.outputs(RESULTS)
-    assert set(texts) == {RESULTS / "leaderboard.md", RESULTS / "claims.md", RESULTS / "README.md"}
+    assert set(texts) == {RESULTS / "leaderboard.md", RESULTS / "claims.md", RESULTS / "README.md",
+                          RESULTS / "srlzoo-orderings.md"}
     for path, text in texts.items():
         assert path.read_text() == text, f"{path.name} differs from what python -m sweeps.leaderboard writes"
     assert leaderboard.main(["--check", str(RESULTS)]) == 0
