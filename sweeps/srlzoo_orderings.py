@@ -97,6 +97,13 @@ def compare(values: dict, anchors=ANCHORS) -> dict | None:
             "flipped": flipped(ours, zoo), "rows": rows}
 
 
+def _same_knn(ours: dict | None, zoo: dict | None, rel: float = 1e-9) -> bool:
+    """Whether srl-zoo's KNN-MSE ratio equals ours on every seed of a column (both present)."""
+    if not ours or not zoo or set(ours) != set(zoo):
+        return False
+    return all(math.isclose(ours[s], zoo[s], rel_tol=rel) for s in ours)
+
+
 def table_lines(table: int, values: dict, zoo_metric: dict, result: dict | None) -> list[str]:
     lines = [f"## Table {table}", ""]
     if result is None:
@@ -109,6 +116,10 @@ def table_lines(table: int, values: dict, zoo_metric: dict, result: dict | None)
         lines.append(f"| `{c}` | {_cell(values[c])} | {_cell(values[c + SUFFIX])} | {fmt(r['delta'])} "
                      f"(± {fmt(r['se'])}){mark} | {fmt(r['ratio'])} | {_rank(result['rank_ours'][c])} → "
                      f"{_rank(result['rank_zoo'][c])} | {_cell(zoo_metric.get(c + SUFFIX))} |")
+    same = [c for c in result["rerun"] if _same_knn(values.get(c + SUFFIX), zoo_metric.get(c + SUFFIX))]
+    if same and len(same) == len(result["rerun"]):
+        lines += ["", "srl-zoo's KNN-MSE equals ours on every rerun and seed here: with fewer validation frames than its "
+                  "2 000 queries, it queries every frame, and no state is duplicated."]
     six = result["rerun"]
     by = lambda d: " < ".join(f"`{c}`" for c in sorted(six, key=lambda c: (d[c], c)))  # noqa: E731
     lines += ["", f"- The anchors among themselves, ours: {by(result['ours'])}.",

@@ -53,4 +53,6 @@ def test_page_from_csvs(tmp_path):
     assert "3 → 2" in text and "**1 of the table's pairs change order** (0 between two anchors, 1 between" in text
     assert "`pixels` < `inverse` under ours (10.0 < 11.0), `inverse` < `pixels` under srl-zoo's (8.00 < 10.0)" in text
     assert "No committed CSV of table 3" in text
+    assert "srl-zoo's KNN-MSE equals ours on every rerun and seed" in text  # 7, 9 both ways
+    assert O._same_knn({0: 1.0}, {0: 1.0 + 1e-6}) is False and O._same_knn({0: 1.0}, None) is False
     assert O.main([str(tmp_path)]) == 0
