@@ -290,6 +290,72 @@ def test_knn_mse_srlzoo_high_dimensional_states_and_all_metrics():
     assert "knn_mse_srlzoo" not in all_metrics(x[:, :3], g, ep, k=3, nieqa=False)
 
 
+# ------------------------------------------------------------------------------------ DARLA's perceptual VAE loss
+def test_perceptual_vae_loss_by_hand():
+    z_real = torch.tensor([[0.0, 0.0], [1.0, 1.0]])
+    z_recon = torch.tensor([[1.0, 0.0], [1.0, 3.0]])  # squared distances 1 and 4
+    mu, logvar = torch.tensor([[1.0, 0.0], [0.0, 0.0]]), torch.zeros(2, 2)  # KL 0.5 and 0
+    loss, per, kl = M.perceptual_vae_loss(z_real, z_recon, mu, logvar)
+    assert (per.item(), kl.item(), loss.item()) == (2.5, 0.25, 2.75)
+    loss, per, kl = M.perceptual_vae_loss(z_real, z_recon, mu, logvar, beta=2.0, perceptual_weight=1e-6,
+                                          reduction="sum")  # srl-zoo's: F.mse_loss(reduction='sum') x 1e-6 + KL
+    assert (per.item(), kl.item()) == (5.0, 0.5) and loss.item() == pytest.approx(5e-6 + 1.0)
+    with pytest.raises(ValueError, match="reduction"):
+        M.perceptual_vae_loss(z_real, z_recon, mu, logvar, reduction="max")
+
+
+@pytest.mark.slow
+def test_darla_trains_through_a_frozen_dae(synthetic_dir, tmp_path):
+    """A tiny autoencoder, then a VAE whose reconstruction is measured in its encoding (method.perceptual_dae):
+    the perceptual term logged, the DAE's weights unchanged, its weights not in the VAE's checkpoint, which loads."""
+    from srl.methods.vae import PERCEPTUAL, VAEModule
+    from srl.run.training import run
+
+    common = [f"dataset.dir={synthetic_dir}", "state_dim=3", "batch_size=16", *FAST]
+    dae_dir = tmp_path / "dae"
+    assert run(compose_train(["method=autoencoder", "method.min_steps=0", *common], dae_dir))["status"] == "ok"
+    ckpt = dae_dir / "checkpoints" / "last.ckpt"
+    before = {k: v.clone() for k, v in torch.load(ckpt, map_location="cpu", weights_only=False)["state_dict"].items()
+              if k.startswith("dae.encoder.")}
+    vae_dir = tmp_path / "vae"
+    cfg = compose_train(["method=vae", "method.min_steps=0", f"method.perceptual_dae={dae_dir}",
+                         "method.perceptual_weight=0.5", *common], vae_dir)
+    assert run(cfg)["status"] == "ok"
+    rows = (vae_dir / "csv" / "metrics.csv").read_text()
+    assert "train/perceptual" in rows and "train/reconstruction" not in rows
+    saved = torch.load(vae_dir / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
+    assert not any(k.startswith(PERCEPTUAL) for k in saved["state_dict"])
+    m = VAEModule.load_from_checkpoint(vae_dir / "checkpoints" / "last.ckpt", map_location="cpu")
+    assert m.perceptual is None and m.hparams.perceptual_weight == 0.5
+    from srl.methods.vae import perceptual_encoder
+
+    frozen = perceptual_encoder(dae_dir, image_size=int(m.hparams.image_size)).state_dict()
+    assert all(torch.equal(frozen[k[len("dae.encoder."):]], v) for k, v in before.items())
+    resumed = VAEModule(**m.hparams)  # a resumed DARLA run: the builder's DAE stands in for the missing weights
+    resumed.set_perceptual(perceptual_encoder(dae_ckpt := ckpt, image_size=int(m.hparams.image_size)))
+    resumed.on_load_checkpoint(saved)
+    resumed.load_state_dict(saved["state_dict"], strict=True)
+    assert resumed.training is True and resumed.train().perceptual.training is False
+    from srl.errors import CheckpointError
+
+    with pytest.raises(CheckpointError, match="trained on"):
+        perceptual_encoder(dae_ckpt, image_size=int(m.hparams.image_size) * 2)
+
+
+def test_darla_refuses_what_is_not_a_dae_checkpoint(tmp_path):
+    from srl.errors import CheckpointError
+    from srl.methods.vae import perceptual_encoder
+
+    cfg = compose_train(["method=vae", f"method.perceptual_dae={tmp_path / 'nope'}"], tmp_path)
+    with pytest.raises(CheckpointError) as e:
+        check_config(cfg)
+    assert user_error_message(e.value).startswith("method.perceptual_dae:") and "\n" not in user_error_message(e.value)
+    other = tmp_path / "other.ckpt"  # a checkpoint whose weights are not an autoencoder's
+    torch.save({"state_dict": {"encoder.head.weight": torch.zeros(3, 4)}, "hyper_parameters": {"state_dim": 3}}, other)
+    with pytest.raises(CheckpointError, match="not a method=autoencoder checkpoint"):
+        perceptual_encoder(other, image_size=64)
+
+
 # ------------------------------------------------------------------------------ the denoising autoencoder's masks
 def test_occlusion_boxes_side_has_srl_zoos_mean_by_hand():
     """L = 4, p = 0.5: c1 uniform in {0..3}, c2 uniform in [max(0, c1 - 2), min(c1 + 2, 4)); the side |c2 - c1| has
@@ -360,11 +426,13 @@ def test_compat_preset_sets_srl_zoos_switches(tmp_path):
     assert cfg.knn_srlzoo == 2000 and "reconstruction_weight" not in cfg.method
     vae = compose_train(["compat=srlzoo", "method=vae"], tmp_path)
     assert (vae.method.reconstruction_weight, vae.method.reduction) == (0.5e-6, "sum")
+    assert vae.method.perceptual_weight == 1e-6 and vae.method.perceptual_dae is None  # DARLA's weight, off
     plain = compose_train(["method=vae"], tmp_path)
     assert plain.method.reconstruction_weight is None and plain.method.reduction is None
     from srl.methods.vae import VAEModule, _options
 
     assert _options(plain) == {"reconstruction_weight": 1.0, "reduction": "mean"}  # ours
+    assert plain.method.perceptual_dae is None and plain.method.perceptual_weight is None
     module = VAEModule(state_dim=2, **_options(vae))  # what the VAE's builder hands it
     assert (module.hparams.reconstruction_weight, module.hparams.reduction) == (0.5e-6, "sum")
     for key in ("definitions", "weights_when_on"):

@@ -4,3 +4,4 @@
 method:
   reconstruction_weight: 0.5e-6
   reduction: sum
+  perceptual_weight: 1.0e-6   # with method.perceptual_dae (DARLA): srl-zoo's losses_weights_dict['perceptual']

@@ -42,6 +42,7 @@ __all__ = [
     "l1_penalty",
     "l2_penalty",
     "one_hot_actions",
+    "perceptual_vae_loss",
     "reconstruction_mse",
     "reconstruction_pair_mse",
     "reward_classes",
@@ -156,6 +157,25 @@ def vae_loss(recon: Tensor, x: Tensor, mu: Tensor, logvar: Tensor, beta: float =
     if reduction == "sum":
         rec, kl = rec * x.shape[0], kl * x.shape[0]
     return float(reconstruction_weight) * rec + float(beta) * kl, rec, kl
+
+
+def perceptual_vae_loss(z_real: Tensor, z_recon: Tensor, mu: Tensor, logvar: Tensor, beta: float = 1.0,
+                        perceptual_weight: float = 1.0, reduction: str = "mean") -> tuple[Tensor, Tensor, Tensor]:
+    """DARLA's VAE loss (Higgins et al. 2017; srl-zoo's ``perceptualSimilarityLoss`` in place of its
+    ``generationLoss``): w · the squared distance between a frozen denoising autoencoder's encodings of the frame
+    (``z_real``) and of the VAE's reconstruction (``z_recon``), summed over the encoding + β · :func:`gaussian_kl`;
+    both averaged over the batch (``reduction="mean"``) or summed over it (``"sum"``, srl-zoo's ``reduction='sum'``).
+    Returns (loss, perceptual term, KL term), the terms unweighted."""
+    if reduction not in REDUCTIONS:
+        raise ValueError(f"reduction: expected {' or '.join(REDUCTIONS)}, got {reduction!r}")
+    if z_real.shape[0] == 0:
+        z = zero_loss(z_real, z_recon, mu, logvar)
+        return z, z, z
+    per = ((z_recon.float() - z_real.float()) ** 2).flatten(1).sum(-1).mean()
+    kl = gaussian_kl(mu, logvar)
+    if reduction == "sum":
+        per, kl = per * z_real.shape[0], kl * z_real.shape[0]
+    return float(perceptual_weight) * per + float(beta) * kl, per, kl
 
 
 def l1_penalty(params) -> Tensor:
