@@ -11,6 +11,8 @@ Each ``ladder-<name>-<profile>.csv`` (``sweeps.collect_ladder``'s long format) i
 - the verdict on each of the paper's claims the definition's ``claims`` names (:data:`CLAIMS`);
 - for each prior column and each baseline, the level from which the prior column's mean validation KNN-MSE ÷ floor
   is above the baseline's at that level and every level after it ("falls behind");
+- the clustering ratio's ceiling on each level, 1 / the ground truth's same-sequence fraction (``seq_cluster_gt``): a
+  ratio there means every neighbour of every frame is from the frame's own sequence;
 - every cell's mean and seed range, so each verdict's numbers are on the page.
 
 No number is typed: the page is regenerated from the CSVs (a test compares the committed page with a fresh one).
@@ -162,6 +164,14 @@ def ladder_section(path: Path) -> list[str]:
     if reused:
         lines += ["Rows of the committed tables stand in for a level whose frames are that table's (checked): "
                   + "; ".join(f"L{lv} from {src}" for lv, src in reused) + ".", ""]
+    gt_fraction = cells(rows, "seq_cluster_gt")
+    ceilings = sorted({round(1 / v, 2) for per_level in gt_fraction.values() for per_seed in per_level.values()
+                       for v in per_seed.values() if v > 0})
+    if ceilings:
+        lines += ["The clustering ratio cannot exceed 1 / the ground truth's same-sequence fraction of neighbours: "
+                  f"{ceilings[0] if len(ceilings) == 1 else f'{ceilings[0]}–{ceilings[-1]}'} "
+                  "on this ladder's validation frames; a value there means every neighbour of every frame is from its "
+                  "own sequence.", ""]
     four, five = roles.get("four"), roles.get("five")
     if four in cluster:
         lv = first_clustered(cluster, four)

@@ -194,6 +194,7 @@ def test_sequence_clustering_index():
     sep = sequence_clustering_index(offset, gt, episode, k=10)
     assert sep["learned"] == pytest.approx(1.0)
     assert sep["ratio"] > 1.2
+    assert sep["ratio"] == pytest.approx(1.0 / sep["ground_truth"])  # the ceiling: no representation clusters more
     with pytest.raises(ValueError, match="same number of rows"):
         sequence_clustering_index(gt, gt, episode[:-1])
 

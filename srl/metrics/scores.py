@@ -207,6 +207,8 @@ def sequence_clustering_index(states, ground_truth, episode, k: int = 10) -> dic
 
     Returns ``{"learned": f_l, "ground_truth": f_gt, "ratio": f_l / f_gt}`` (ratio NaN when
     f_gt = 0). > 1 means the representation groups frames by sequence more than the true state does.
+    The ratio's ceiling is 1 / f_gt (f_l = 1: every neighbour of every frame from its own sequence); on the arm
+    datasets' validation frames that is about 2.5, so a ratio saturates there rather than growing without bound.
     """
     x = as_2d(states, "states")
     g = as_2d(ground_truth, "ground_truth")
