@@ -39,6 +39,38 @@ def test_reaching_the_button_is_a_success_and_the_episode_is_truncated_at_max_st
     env.close()
 
 
+@pytest.mark.parametrize("scene, kwargs", [("complex_3d", {"second_arm_spread": 0.5}), ("mobile_robot", {})])
+def test_ground_truth_observation_renders_nothing_and_changes_nothing(scene, kwargs, monkeypatch):
+    """The ground-truth obs turns the scene's rendering off: no getCameraImage call, and the same states, rewards
+    and extras, step for step, as a rendering scene with the same seed and actions."""
+    import pybullet
+
+    rendering = make_scene(scene, image_size=64, **kwargs)
+    gt = make_env({"scene": scene, "image_size": 64, "max_steps": 30, "success": "end", "obs": "ground_truth",
+                   "state_dim": rendering.state_dim, "scene_kwargs": kwargs})
+    assert gt.unwrapped.render_frames is False and rendering.render_frames is True
+    calls = []
+    real = pybullet.getCameraImage
+    monkeypatch.setattr(pybullet, "getCameraImage",
+                        lambda *a, **k: calls.append(k.get("physicsClientId")) or real(*a, **k))
+    frame, want = rendering.reset(seed=7)
+    assert calls == [rendering.client] and frame.any()
+    obs, got = gt.reset(seed=7)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        assert np.array_equal(obs, want["state"]) and got["reward"] == want["reward"]
+        for key, value in want["extras"].items():
+            assert np.array_equal(got["extras"][key], value), key
+        a = (rng.uniform(-0.05, 0.05, 3).astype(np.float32) if rendering.action_kind == "continuous"
+             else int(rng.integers(rendering.action_space.n)))
+        _, _, _, _, want = rendering.step(a)
+        obs, _, _, _, got = gt.step(a)
+    assert gt.unwrapped.client not in calls and len(calls) == 31  # only the rendering scene rendered
+    assert gt.unwrapped.render_frame().any() and calls[-1] == gt.unwrapped.client  # render_frame still renders
+    rendering.close()
+    gt.close()
+
+
 def test_moving_away_is_no_success_and_success_any_counts_one_touch():
     env = SceneTask(make_scene("static_button_distractors", image_size=64), "static_button_distractors", 14, "any")
     _, info = env.reset(seed=101)

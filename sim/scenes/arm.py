@@ -77,6 +77,8 @@ import numpy as np
 import pybullet as p
 import pybullet_data
 
+from sim.scenes.contract import observed_frame
+
 VARIANTS = ("static_button_distractors", "complex_3d", "colorful75")
 # 2: distractors move faster (CUBE_STEP 0.03 -> 0.12 m, LEVER_STEP 0.12 -> 0.4 rad); see the docstring
 SCENE_VERSION = 2
@@ -198,6 +200,8 @@ def _check_knobs(variant: str, variant_has_second_arm: bool, second_arm, spread,
 
 class ArmButtonEnv(gym.Env):
     """One of the three button-reaching scenes (see the module docstring)."""
+
+    render_frames = True  # False: reset/step return a black frame, nothing rendered (sim.scenes.contract)
 
     metadata = {"render_modes": ["rgb_array"]}
     ACTIONS = ACTIONS
@@ -516,7 +520,7 @@ class ArmButtonEnv(gym.Env):
         self._set_joints(self.arm, REST_POSE)
         self._hand = self._ik(self.arm, start, iters=8)
         self._reward = self.reward_of(self._hand)
-        return self.render_frame(), self._info()
+        return observed_frame(self), self._info()
 
     def action_vector(self, action) -> np.ndarray:
         if self.action_kind == "discrete":
@@ -532,7 +536,7 @@ class ArmButtonEnv(gym.Env):
         self._hand = self._ik(self.arm, target)
         self._walk_distractors()
         self._reward = self.reward_of(self._hand)
-        return self.render_frame(), self._reward, False, False, self._info()
+        return observed_frame(self), self._reward, False, False, self._info()
 
     def close(self) -> None:
         if getattr(self, "client", None) is not None and p.isConnected(self.client):

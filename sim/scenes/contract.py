@@ -27,7 +27,25 @@ process is safe):
   ``client`` (the PyBullet physics client id).
 - ``render_frame() -> np.ndarray``: one ``getCameraImage`` call with the scene camera, nothing else (used by
   the benchmark as the bare-rendering baseline, and by ``reset``/``step`` to make ``obs``).
+- ``render_frames`` (bool attribute, default True): False makes ``reset``/``step`` return a black frame of the same
+  shape without rendering (:func:`observed_frame`); everything else (state, reward, extras, the random streams) is
+  unchanged. For a consumer that reads only ``info`` (RL on the ground-truth state); the recorder always renders.
 
 The policy has one method, ``act(obs, info) -> action`` (an int for discrete scenes, a float32 array for
 continuous ones).
 """
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def observed_frame(env) -> np.ndarray:
+    """The ``obs`` of ``reset``/``step``: ``env.render_frame()``, or, with ``env.render_frames`` False, a black uint8
+    frame of the scene's shape (one array per env, reused: a consumer that reads only ``info`` never looks at it)."""
+    if getattr(env, "render_frames", True):
+        return env.render_frame()
+    blank = getattr(env, "_blank_frame", None)
+    if blank is None:
+        blank = env._blank_frame = np.zeros((env.image_size, env.image_size, 3), np.uint8)
+    return blank

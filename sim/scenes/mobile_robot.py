@@ -40,6 +40,8 @@ import gymnasium as gym
 import numpy as np
 import pybullet as p
 
+from sim.scenes.contract import observed_frame
+
 HALF = 1.0  # half side of the floor inside the walls
 WALL_THICKNESS = 0.15
 WALL_HEIGHT = 0.15
@@ -69,6 +71,8 @@ CAMERA_HEIGHT = 5.0
 
 class MobileRobotEnv(gym.Env):
     """Top-down view of a kinematic robot in a four-coloured room (see the module docstring)."""
+
+    render_frames = True  # False: reset/step return a black frame, nothing rendered (sim.scenes.contract)
 
     metadata = {"render_modes": ["rgb_array"]}
 
@@ -176,14 +180,14 @@ class MobileRobotEnv(gym.Env):
         self._update_contact()
         self._place()
         r = self.reward()
-        return self.render_frame(), self._info(r)
+        return observed_frame(self), self._info(r)
 
     def step(self, action):
         self.pos = np.clip(self.pos + self.action_vector(action).astype(np.float64), -LIMIT, LIMIT)
         self._update_contact()
         self._place()
         r = self.reward()
-        return self.render_frame(), r, False, False, self._info(r)
+        return observed_frame(self), r, False, False, self._info(r)
 
     def action_vector(self, action) -> np.ndarray:
         return ACTIONS[self.action_index(action)]

@@ -4,7 +4,9 @@
 - :class:`EncoderObservation`: a frozen encoder applied to the rendered frame (learned or random encoder);
 - pixels: no wrapper, the uint8 ``(H, W, 3)`` frame itself (stable-baselines3's ``CnnPolicy`` transposes it).
 
-Every obs type renders the frame (the scene always does): only what the policy is given differs.
+Every obs type but the ground truth renders the frame: :class:`GroundTruthObservation` turns the scene's rendering
+off (``render_frames``, :mod:`sim.scenes.contract`), since its policy reads only ``info["state"]``; states, rewards
+and the scene's random streams are those of a rendering scene (tested).
 
 :data:`OBSERVATIONS` registers each type (``obs=<name>``, ``conf/obs/<name>.yaml``) with what it wraps the task in,
 its frozen encoder (``learned``: the run folder's, :func:`srl.rl.encoders.load_learned`; ``random``: a fresh one),
@@ -24,6 +26,7 @@ import torch
 class GroundTruthObservation(gym.ObservationWrapper):
     def __init__(self, env: gym.Env, state_dim: int):
         super().__init__(env)
+        env.unwrapped.render_frames = False  # the frame is never read: no getCameraImage per step
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(int(state_dim),), dtype=np.float32)
         self._state = np.zeros(int(state_dim), np.float32)
 

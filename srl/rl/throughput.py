@@ -1,7 +1,8 @@
 """Environment steps/s with the frozen encoder in the loop vs the bare scene (rendering) steps/s.
 
     python -m srl.rl.throughput [--env static_button_distractors] [--run RUN_FOLDER] [--steps 200] [--rounds 5]
-    python -m srl.rl.throughput --vec 2 [...]     # the job's vector: bare vs encode=worker vs encode=main
+    python -m srl.rl.throughput --vec 2 [...]     # the job's vector: bare vs encode=worker vs encode=main vs the
+                                                  # ground-truth obs (which renders nothing)
 
 One process, one torch thread, random actions. The two variants alternate in ``--rounds`` blocks of
 ``--steps`` steps (so that load from other processes hits both alike); the medians and their ratio are
@@ -55,8 +56,10 @@ def measure(scene: str, run: str | None, steps: int, rounds: int, image_size: in
 def _vec_rate(venv, steps: int, rng) -> float:
     venv.reset()
     t = time.perf_counter()
+    space = venv.action_space
     for _ in range(steps):
-        venv.step(rng.integers(venv.action_space.n, size=venv.num_envs))
+        venv.step(rng.integers(space.n, size=venv.num_envs) if hasattr(space, "n")
+                  else np.stack([space.sample() for _ in range(venv.num_envs)]))
     return steps * venv.num_envs / (time.perf_counter() - t)
 
 
@@ -77,7 +80,8 @@ def measure_vec(scene: str, run: str | None, steps: int, rounds: int, n_envs: in
         spec.update(obs="random", random={"backbone": default_backbone(), "state_dim": dim, "seed": seed})
     variants = {"bare": make_vec_env({**spec, "obs": "pixels"}, n_envs, seed),
                 "worker": make_vec_env(spec, n_envs, seed, encode="worker"),
-                "main": make_vec_env(spec, n_envs, seed, encode="main")}
+                "main": make_vec_env(spec, n_envs, seed, encode="main"),
+                "ground_truth": make_vec_env({**spec, "obs": "ground_truth"}, n_envs, seed)}
     rng = np.random.default_rng(seed)
     rates: dict = {k: [] for k in variants}
     try:
@@ -91,7 +95,7 @@ def measure_vec(scene: str, run: str | None, steps: int, rounds: int, n_envs: in
             v.close()
     out = {"scene": scene, "encoder": run or "random cnn", "image_size": image_size, "n_envs": n_envs,
            "steps": steps, "rounds": rounds, **{f"{k}_steps_per_s": float(np.median(r)) for k, r in rates.items()}}
-    for k in ("worker", "main"):
+    for k in ("worker", "main", "ground_truth"):
         ratios = [y / x for x, y in zip(rates["bare"], rates[k], strict=True)]
         out[f"{k}_ratio_median"], out[f"{k}_ratios"] = float(np.median(ratios)), [round(r, 3) for r in ratios]
     return out
