@@ -165,17 +165,10 @@ def perceptual_vae_loss(z_real: Tensor, z_recon: Tensor, mu: Tensor, logvar: Ten
     ``generationLoss``): w · the squared distance between a frozen denoising autoencoder's encodings of the frame
     (``z_real``) and of the VAE's reconstruction (``z_recon``), summed over the encoding + β · :func:`gaussian_kl`;
     both averaged over the batch (``reduction="mean"``) or summed over it (``"sum"``, srl-zoo's ``reduction='sum'``).
-    Returns (loss, perceptual term, KL term), the terms unweighted."""
-    if reduction not in REDUCTIONS:
-        raise ValueError(f"reduction: expected {' or '.join(REDUCTIONS)}, got {reduction!r}")
-    if z_real.shape[0] == 0:
-        z = zero_loss(z_real, z_recon, mu, logvar)
-        return z, z, z
-    per = ((z_recon.float() - z_real.float()) ** 2).flatten(1).sum(-1).mean()
-    kl = gaussian_kl(mu, logvar)
-    if reduction == "sum":
-        per, kl = per * z_real.shape[0], kl * z_real.shape[0]
-    return float(perceptual_weight) * per + float(beta) * kl, per, kl
+    Returns (loss, perceptual term, KL term), the terms unweighted: :func:`vae_loss` with the encodings in place of
+    the images (its squared error is summed over every dimension after the batch's)."""
+    return vae_loss(z_recon, z_real, mu, logvar, beta=beta, reconstruction_weight=perceptual_weight,
+                    reduction=reduction)
 
 
 def l1_penalty(params) -> Tensor:
