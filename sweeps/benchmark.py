@@ -146,9 +146,15 @@ def _jobs_of(path: Path) -> int:
     return len({(r["column"], r["seed"]) for r in read_rows(path, named="")}) if path.is_file() else 0
 
 
+def _columns_of(path: Path) -> set[str]:
+    return {r["column"] for r in read_rows(path, named="")} if path.is_file() else set()
+
+
 def documented_times(times: Path | None, results: Path, profile: str, table: int | None) -> tuple[dict, float | None]:
     """({column: documented seconds a job}, the documented mean job of the table or None), from
-    ``benchmark_times.yaml``; ``table=None``: the RL table's."""
+    ``benchmark_times.yaml``; ``table=None``: the RL table's. A column of a documented table sweep's file with no
+    time of its own is documented at that sweep's mean job (more specific than a mean over the table's other
+    columns)."""
     if times is None or not times.is_file():
         return {}, None
     doc = yaml.safe_load(times.read_text()) or {}
@@ -162,6 +168,9 @@ def documented_times(times: Path | None, results: Path, profile: str, table: int
             if e.get("profile") == profile and e.get("table") == table:
                 jobs = _jobs_of(results / e["file"])
                 mean = e["sweep_s"] * e.get("parallel", 1) / jobs if jobs else None
+                if mean is not None:  # the sweep's own columns: its mean job, before any table-wide mean
+                    for c in _columns_of(results / e["file"]):
+                        per.setdefault(c, mean)
     else:
         for e in doc.get("rl", []):
             if e.get("profile") == profile and e.get("sweep_s"):

@@ -29,8 +29,8 @@ from sweeps.folders import CollectError
 from sweeps.rl_correlation import ranks
 from sweeps.rows import load, table_files
 
-#: the anchor columns (issue 19) that have an ``_srlzoo`` rerun, in the order of docs/results/anchors.md
-ANCHORS = ("inverse", "forward_inverse", "reward_inverse", "vae", "split_ae_inverse_reward", "priors5_inverse")
+#: a rerun's column name: the column's with this suffix (conf/experiment/cols/<column>_srlzoo.yaml); the columns
+#: compared are those the CSVs have with and without it, in the CSVs' order (the anchors of issue 19)
 SUFFIX = "_srlzoo"
 TABLES = (2, 3)
 PROFILE = "cpu"
@@ -76,11 +76,11 @@ def flipped(ours: dict[str, float], zoo: dict[str, float]) -> list[tuple[str, st
     return out
 
 
-def compare(values: dict, anchors=ANCHORS) -> dict | None:
-    """``values``: {column: {seed: ratio}} of one table. None when no anchor has its rerun; else the rows and
-    orderings of the page (the anchors without a rerun keep their own value under srl-zoo's)."""
+def compare(values: dict) -> dict | None:
+    """``values``: {column: {seed: ratio}} of one table. None when no column has its rerun; else the rows and
+    orderings of the page (every other column keeps its own value under srl-zoo's)."""
     base = {c: v for c, v in values.items() if not c.endswith(SUFFIX) and v}
-    rerun = [c for c in anchors if values.get(c + SUFFIX) and c in base]
+    rerun = [c for c in base if values.get(c + SUFFIX)]
     if not rerun:
         return None
     ours = {c: _stats(v)[0] for c, v in base.items()}

@@ -44,7 +44,10 @@ def test_dry_run_of_the_whole_cpu_benchmark_plans_every_part_and_prints_the_esti
     total = next(x for x in lines if x.startswith("[benchmark] estimate: "))
     assert total.startswith("[benchmark] estimate: about ") and " h in all" in total
     hours = float(total.split("about ")[1].split(" h")[0])
-    assert 10 < hours < 15  # the issue's 12-13 h by the committed times
+    assert 12 < hours < 16  # by the committed times: ~12.7 h, + ~1.4 h for the 60 _srlzoo jobs (issue 38)
+    # a table sweep's own columns take its documented mean job, not the mean of the table's other (measured) columns
+    t2 = next(x for x in lines if x.startswith("[benchmark] estimate table2: "))
+    assert "documented: ground_truth 50 s" in t2 and "the table's mean job" not in t2
     planned = plan(load_benchmark(ROOT / "sweeps" / "benchmark.yaml"), {"columns": "all", "rl": "true"}, [],
                    tmp_path / "b")
     assert hours == pytest.approx(sum(p["estimate_s"] for p in planned["parts"]) / 3600, abs=0.06)
