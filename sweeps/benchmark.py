@@ -40,10 +40,12 @@ the planned estimate for a part with none done yet) and their sum.
 
 **The merge** (the committed CSVs are not touched): each new column's rows go to ``<sweep dir>/table<N>-<profile>-
 <column>.csv`` (long format; RL: ``rl-table2-<column>.csv``), and ``<sweep dir>/leaderboard/`` gets copies of the
-committed CSVs (without the rows of the columns this benchmark ran again), the new files, ``new-rows.json`` (the marks)
-and the pages of ``sweeps.leaderboard`` (``leaderboard.md``, ``leaderboard.png``, ``claims.md``): ``python -m
-sweeps.leaderboard <sweep dir>/leaderboard`` regenerates them. ``publish=true`` also copies the new CSVs into the
-committed folder (refused when a file or a column is there already) and regenerates its pages.
+committed CSVs (without the rows of the columns this benchmark ran again), the new files, ``new-rows.json`` (the marks,
+the new RL columns' table columns, the notes; with those of rows published before, the committed folder's own
+``new-rows.json``) and the pages of ``sweeps.leaderboard`` (``leaderboard.md``, ``leaderboard.png``, ``claims.md``):
+``python -m sweeps.leaderboard <sweep dir>/leaderboard`` regenerates them. ``publish=true`` also copies the new CSVs
+and that ``new-rows.json`` into the committed folder (refused when a CSV is there already) and regenerates its pages:
+the published rows stay marked (*new*, *other data*), and an RL column that no RL definition names keeps its row.
 """
 
 from __future__ import annotations
@@ -485,13 +487,17 @@ def merge(root: Path, manifest: dict, publish: bool = False) -> Path:
         shutil.copyfile(f, board / f.name)
     notes.append("- *new*: a row this benchmark ran (`sweeps.run benchmark`); *other data*: on some table its floor "
                  "did not match the committed one, so it may have run on other data or another machine.")
-    write_json(board / leaderboard.NEW_ROWS, {"columns": {c: {"marks": m} for c, m in marks.items()}, "rl": rl_new,
-                                              "notes": notes})
+    # the marks of rows published into the results folder before (its new-rows.json), then this benchmark's
+    before = leaderboard.new_rows(results)
+    write_json(board / leaderboard.NEW_ROWS, {
+        "columns": {**(before.get("columns") or {}), **{c: {"marks": m} for c, m in marks.items()}},
+        "rl": {**(before.get("rl") or {}), **rl_new},
+        "notes": list(dict.fromkeys([*(before.get("notes") or []), *notes]))})
     for out, text in leaderboard.outputs(board).items():
         write_text(out, text, "the leaderboard's pages")
     leaderboard.figure(leaderboard.gather(board), board / leaderboard.FIGURE)
     if publish:
-        _publish(written, results)
+        _publish([*written, board / leaderboard.NEW_ROWS], results)
     return board
 
 
@@ -501,11 +507,13 @@ def _committed(results: Path, stem: str) -> list[Path]:
 
 
 def _publish(written: list[Path], results: Path) -> None:
-    """Copy the new CSVs into the committed folder and regenerate its pages (refused: a file or column there)."""
+    """Copy the new CSVs into the committed folder and regenerate its pages (refused: a file or column there). The
+    last of ``written`` is the board's ``new-rows.json`` (the published rows' marks and the RL columns' table columns,
+    with those of earlier publications): it replaces the folder's, so the leaderboard keeps the marks."""
     from sweeps import leaderboard  # lazy: as in merge
 
     for f in written:
-        if (results / f.name).exists():
+        if f.name != leaderboard.NEW_ROWS and (results / f.name).exists():
             raise SweepError(f"publish=true: {results / f.name} exists already (the committed files are not replaced)")
     for f in written:
         shutil.copyfile(f, results / f.name)

@@ -129,3 +129,41 @@ def test_toy_method_on_the_tiny_tables_ends_on_a_regenerated_leaderboard(tmp_pat
     assert status.returncode == 0 and "[status] part table4:" in status.stdout
     assert "[status] benchmark: about 0 s left" in status.stdout
     assert _digest(ROOT / "docs" / "results") == committed  # the committed results are not touched
+
+
+@pytest.mark.slow
+def test_rl_true_and_publish_put_a_column_on_a_copy_of_the_committed_results(tmp_path, data_root):
+    """``rl=true publish=true`` with a registered column (``untrained``) on the tiny tables and the tiny RL table: the
+    RL part's encoders are the table-2 part's runs, the new CSVs land in the results folder (a copy of docs/results
+    here) whose pages are regenerated with the new row and its RL cell; the same command again resumes with nothing
+    to run and refuses to publish over the files it wrote."""
+    import shutil
+
+    results = tmp_path / "results"
+    shutil.copytree(ROOT / "docs" / "results", results)
+    committed = _digest(ROOT / "docs" / "results")
+    b = tmp_path / "b"
+    args = [str(FIXTURE / "benchmark.yaml"), "columns=untrained", "rl=true", "publish=true", f"results={results}",
+            f"sweep_dir={b}", f"data_root={data_root}", "launcher=basic", "callbacks.viewer=false"]
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    out = _run(*args, env=env, timeout=600)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    assert "[benchmark] rl: untrained" in out.stdout
+    rl = json.loads(next((b / "rl").glob("*_untrained_s0/rl.json")).read_text())
+    assert rl["status"] == "ok" and rl["obs"]["name"] == "learned" and rl["obs"]["run"]["method"] == "untrained"
+    runs = json.loads((b / "rl" / "sweep.json").read_text())["representations"]["runs"]
+    assert Path(runs["untrained_s0"]).parent == b / "table2"  # the table-2 part's run is the encoder
+    for name in [f"table{n}-cpu-untrained.csv" for n in (1, 2, 3, 4)] + ["rl-table2-untrained.csv"]:
+        assert (results / name).is_file() and (b / name).is_file(), name
+    board = (results / "leaderboard.md").read_text()
+    row = next(x for x in board.splitlines() if "| `untrained` |" in x)
+    assert row.count("(1)") == 5 and "new, other data" in row, row  # four tables and the RL table, one seed each
+    regen = subprocess.run([sys.executable, "-m", "sweeps.leaderboard", str(results), "--check"], cwd=ROOT,
+                           capture_output=True, text=True, timeout=120)
+    assert regen.returncode == 0, regen.stdout + regen.stderr
+    again = _run(*args, env=env, timeout=300)
+    assert again.returncode == 2 and "publish=true" in again.stderr and "exists already" in again.stderr, again.stderr
+    assert len(again.stderr.strip().splitlines()) == 1
+    assert "[benchmark] estimate rl: 0 s for 0 job(s) to go" in again.stdout, again.stdout  # resumed: all done
+    assert "job 1/1 already done: untrained seed 0" in again.stdout
+    assert _digest(ROOT / "docs" / "results") == committed

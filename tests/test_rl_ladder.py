@@ -128,6 +128,41 @@ def test_collector_rows_and_rank_correlation(tmp_path):
     assert "| priors5 | 0.605 ± 0.0071 (2) | 0.205 ± 0.0071 (2) |" in md and "**-0.95**" in md
 
 
+def test_merge_keeps_the_cells_a_folder_lacks(tmp_path):
+    """An RL ladder run in pieces: the first piece's CSV, then a folder with one of its cells again (new values) and
+    one cell more: the folder's cells win, the rest of the CSV is kept, and a point on another level is refused."""
+    from sweeps.collect_rl_ladder import FIELDS
+
+    def folder(root: Path, cells: dict) -> Path:
+        (root / "static-L0").mkdir(parents=True)
+        (root / "rl_ladder.json").write_text(json.dumps({"kind": "rl_ladder", "name": "rl_ladders", "points": [
+            {"point": "static-L0", "ladder": "ladder_static", "level": 0}]}))
+        expected = []
+        for (col, seed), success in cells.items():
+            job = root / "static-L0" / f"{len(expected)}_{col}_s{seed}"
+            _rl_job(job, col, seed, success)
+            expected.append({"column": col, "seed": seed, "obs": "ground_truth", "train": None, "dir": str(job)})
+        (root / "static-L0" / "sweep.json").write_text(json.dumps({"kind": "rl", "expected": expected}))
+        return root
+
+    first = folder(tmp_path / "a", {("ground_truth", 0): 0.5, ("ground_truth", 1): 0.6})
+    assert collect_main([str(first), "--out", str(tmp_path / "out"), "--no-figure"]) == 0
+    second = folder(tmp_path / "b", {("ground_truth", 1): 0.9, ("ground_truth", 2): 0.7})
+    csv_path = tmp_path / "out" / "rl-ladders.csv"
+    assert collect_main([str(second), "--out", str(tmp_path / "out"), "--merge", str(csv_path), "--no-figure"]) == 0
+    success = {r["seed"]: r["value"] for r in read_csv(csv_path) if r["metric"] == "success_rate"}
+    assert success == {0: 0.5, 1: 0.9, 2: 0.7}
+    assert sum(r["metric"] == "wall_time_s" for r in read_csv(csv_path)) == 3  # one job row per cell, none twice
+    assert "Merged: 1 of the 3 (point, column, seed) cells are the rows of `rl-ladders.csv`" in \
+        (tmp_path / "out" / "rl-ladders.md").read_text()
+    other = tmp_path / "other.csv"
+    with open(other, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(FIELDS)
+        w.writerow(["static-L0", "ladder_static", 4, "ground_truth", 0, "eval", "success_rate", 0.1])
+    assert collect_main([str(second), "--out", str(tmp_path / "o2"), "--merge", str(other), "--no-figure"]) == 2
+
+
 @pytest.mark.slow  # ~3 min on 2 cores: a tiny ladder (one level of two), then PPO at both levels, a few steps each
 def test_a_tiny_rl_ladder_end_to_end(tmp_path):
     """The real thing, small: a two-level ladder on the tiny arm preset run at level 0 only; the RL ladder at both
