@@ -115,7 +115,7 @@ clean:
 	rm -rf outputs multirun .pytest_cache .ruff_cache
 
 # The whole benchmark (issue 39): every committed column of tables 1-4 (the anchors' too) and the RL table, one
-# resumable command (about 12-13 h on 2 cores by the committed times; the same command resumes; it prints its estimate
+# resumable command (about 14 h on 2 cores by the committed times; the same command resumes; it prints its estimate
 # first): make benchmark PROFILE=cpu [BENCH_DIR=multirun/benchmark-cpu] [SEEDS=...] [DRY_RUN=true]
 # Time left: python -m sweeps.run status sweep_dir=$(BENCH_DIR)
 BENCH_DIR ?= multirun/benchmark-$(PROFILE)

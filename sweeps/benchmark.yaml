@@ -1,7 +1,7 @@
 # The benchmark: a column (or every committed column) on the four paper tables and the RL table, one resumable
 # command (sweeps/benchmark.py).
 #   python -m sweeps.run benchmark columns=<name>[,<name>...] [profile=cpu|pretrained] [rl=true]
-#   make benchmark PROFILE=cpu        # every committed column (the anchors' too) and the RL table: ~12 h here
+#   make benchmark PROFILE=cpu        # every committed column (the anchors' too) and the RL table: ~14 h here (its dry run prints the estimate)
 name: benchmark
 kind: benchmark
 tables: [table1, table2, table3, table4]   # sweep definitions (a name in sweeps/ or a path, relative to this file)
