@@ -2,7 +2,7 @@
 
     python -m sweeps.run benchmark columns=<name>[,<name>...] [profile=cpu|pretrained] [seeds=0,1,2] [rl=true]
                                    [sweep_dir=DIR] [data_root=DIR] [jobs=N] [publish=true] [dry_run=true]
-                                   [hydra overrides given to every job ...]
+                                   [parts=table1,...,rl] [hydra overrides given to every job ...]
     python -m sweeps.run benchmark columns=all profile=cpu rl=true     # = make benchmark PROFILE=cpu
     python -m sweeps.run status sweep_dir=DIR                          # every part's jobs and the time left
 
@@ -38,6 +38,12 @@ with no time of its own: the line says so), else unknown; summed and divided by 
 Done jobs of a resumed part count 0. ``status`` gives each part's time left (``sweeps.status`` from its done jobs;
 the planned estimate for a part with none done yet) and their sum.
 
+**Pieces.** ``parts=`` runs only the named parts (``table1`` ... ``table4``, ``rl``) this time; the plan, the estimate
+and ``status`` stay the whole benchmark's. Every run of the command (complete, stopped or a ``parts=`` piece) adds an
+entry to ``benchmark.json``'s ``pieces`` (start, end, wall seconds, parts run, exit status, host): the benchmark's
+measured wall time is their sum, which ``status`` prints. A piece that ran on another machine (a new machine starts
+bare) is a part of its own: a part's wall time is its piece's.
+
 **The merge** (the committed CSVs are not touched): each new column's rows go to ``<sweep dir>/table<N>-<profile>-
 <column>.csv`` (long format; RL: ``rl-table2-<column>.csv``), and ``<sweep dir>/leaderboard/`` gets copies of the
 committed CSVs (without the rows of the columns this benchmark ran again), the new files, ``new-rows.json`` (the marks,
@@ -54,7 +60,9 @@ import json
 import math
 import shlex
 import shutil
+import socket
 import statistics
+import time
 from datetime import datetime
 from pathlib import Path
 
@@ -82,7 +90,7 @@ from sweeps.status import fmt_duration, parallelism, sweep_jobs
 from sweeps.status import status_lines as part_status
 
 PART_OPTIONS = ("profile", "jobs", "threads", "launcher", "runner", "data_root", "rerun")
-OPTIONS = (*PART_OPTIONS, "columns", "seeds", "rl", "sweep_dir", "dry_run", "publish", "results")
+OPTIONS = (*PART_OPTIONS, "columns", "seeds", "rl", "sweep_dir", "dry_run", "publish", "results", "parts")
 MANIFEST = "benchmark.json"
 BOARD = "leaderboard"
 FLOOR_TOLERANCE = 1e-6
@@ -348,10 +356,19 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
     print(f"[benchmark] {d['name']}: {what} on {len([x for x in p['parts'] if x['kind'] == 'table'])} tables"
           f"{' and the RL table' if any(x['kind'] == 'rl' for x in p['parts']) else ''}, profile {profile}; "
           f"folder {root}", flush=True)
+    names = [x["name"] for x in p["parts"]]
+    run = opts["parts"].split(",") if opts.get("parts") else names
+    unknown = [x for x in run if x not in names]
+    if unknown:
+        raise SweepError(f"parts={opts['parts']}: {', '.join(unknown)} not among this benchmark's parts "
+                         f"({', '.join(names)})")
     for line in estimate_lines(p):
         print(line, flush=True)
     if _true(opts, "dry_run"):
         for part in p["parts"]:
+            if part["name"] not in run:
+                print(f"[benchmark] {part['name']}: not in parts={opts['parts']}", flush=True)
+                continue
             print(f"[benchmark] {part['name']}: {', '.join(c['column'] for c in part['columns'])} x seeds "
                   f"{','.join(map(str, part['seeds']))}: python -m sweeps.run {shlex.join(part['args'])}", flush=True)
         return 0
@@ -370,25 +387,41 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
                         planned_s=sum(x["estimate_s"] or 0.0 for x in p["parts"]))
         manifest.setdefault("started", datetime.now().isoformat(timespec="seconds"))
         write_json(manifest_path, manifest)
-        worst = 0
-        for part in p["parts"]:
-            if part["kind"] == "table":
-                t = yaml.safe_load(Path(part["definition"]).read_text())
-                t.update(name=part["definition_name"], columns=part["columns"])
-                write_text(root / f"{part['name']}.yaml", yaml.safe_dump(t, sort_keys=False))
-            else:
-                write_text(root / "rl.yaml", yaml.safe_dump(part["rl"], sort_keys=False))
-            print(f"[benchmark] {part['name']}: {', '.join(c['column'] for c in part['columns'])} -> {part['dir']}",
-                  flush=True)
-            rc = run_part("sweeps.run", part["args"])
-            if rc >= 128:
-                return record_stop(manifest, manifest_path, rc, "benchmark", f"in {part['name']}")
-            worst = max(worst, rc)
-        board = merge(root, manifest, publish=_true(opts, "publish"))
-        manifest["finished"] = datetime.now().isoformat(timespec="seconds")
-        write_json(manifest_path, manifest)
-        print(f"[benchmark] the leaderboard with the new rows: {board / 'leaderboard.md'}", flush=True)
-        return worst
+        worst, t0, began, ran, said = 0, time.time(), datetime.now().isoformat(timespec="seconds"), [], [2]
+
+        def piece() -> None:  # this invocation's wall time: the benchmark's measured total is their sum
+            manifest.setdefault("pieces", []).append({
+                "started": began, "ended": datetime.now().isoformat(timespec="seconds"),
+                "wall_s": round(time.time() - t0, 1), "parts": ran, "rc": said[0], "host": socket.gethostname()})
+            write_json(manifest_path, manifest)
+
+        try:  # said[0]: the exit status (2 until known: a refusal raised on the way is the user's)
+            for part in p["parts"]:
+                if part["name"] not in run:
+                    continue
+                ran.append(part["name"])
+                if part["kind"] == "table":
+                    t = yaml.safe_load(Path(part["definition"]).read_text())
+                    t.update(name=part["definition_name"], columns=part["columns"])
+                    write_text(root / f"{part['name']}.yaml", yaml.safe_dump(t, sort_keys=False))
+                else:
+                    write_text(root / "rl.yaml", yaml.safe_dump(part["rl"], sort_keys=False))
+                print(f"[benchmark] {part['name']}: {', '.join(c['column'] for c in part['columns'])} -> "
+                      f"{part['dir']}", flush=True)
+                rc = run_part("sweeps.run", part["args"])
+                if rc >= 128:
+                    said[0] = rc
+                    return record_stop(manifest, manifest_path, rc, "benchmark", f"in {part['name']}")
+                worst = max(worst, rc)
+            board = merge(root, manifest, publish=_true(opts, "publish"))
+            if run == names:
+                manifest["finished"] = datetime.now().isoformat(timespec="seconds")
+            manifest.pop("stopped", None)
+            said[0] = worst
+            print(f"[benchmark] the leaderboard with the new rows: {board / 'leaderboard.md'}", flush=True)
+            return worst
+        finally:
+            piece()
 
 
 # ------------------------------------------------------------------------------------------ merging
@@ -550,4 +583,10 @@ def status_lines(root: Path) -> list[str]:
     board = Path(root) / BOARD / "leaderboard.md"
     lines.append(f"[status] benchmark: about {fmt_duration(total)} left{', partial' if partial else ''}"
                  + (f"; merged: {board}" if board.is_file() else ""))
+    pieces = manifest.get("pieces") or []
+    if pieces:
+        hosts = sorted({x.get("host", "?") for x in pieces})
+        each = ", ".join(f"{fmt_duration(x['wall_s'])}: {'+'.join(x['parts']) or 'no part'}" for x in pieces)
+        lines.append(f"[status] benchmark measured so far: {fmt_duration(sum(x['wall_s'] for x in pieces))} over "
+                     f"{len(pieces)} run(s) of the command ({each}; host {', '.join(hosts)})")
     return lines

@@ -78,6 +78,20 @@ def test_dry_run_of_one_column_adds_the_floor_and_estimates_from_the_wall_time_r
     assert any(x.startswith("[benchmark] rl: pca x seeds 0,1") for x in lines)
 
 
+def test_parts_runs_a_piece_and_names_the_others():
+    out = _run("benchmark", "columns=pca", "rl=true", "parts=table1,rl", "seeds=0", "dry_run=true", timeout=60)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert any(x.startswith("[benchmark] table1: ground_truth, pca x seeds 0: python -m sweeps.run") for x in lines)
+    assert any(x.startswith("[benchmark] rl: pca x seeds 0: python -m sweeps.run") for x in lines)
+    assert "[benchmark] table2: not in parts=table1,rl" in lines
+    assert "[benchmark] table4: not in parts=table1,rl" in lines
+    assert any(x.startswith("[benchmark] estimate table3: ") for x in lines)  # the estimate is the whole benchmark's
+    bad = _run("benchmark", "columns=pca", "parts=table9", "dry_run=true", timeout=60)
+    assert bad.returncode == 2 and "parts=table9: table9 not among this benchmark's parts" in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1
+
+
 def test_unknown_column_is_one_line():
     out = _run("benchmark", "columns=no_such_column", "dry_run=true", timeout=60)
     assert out.returncode == 2 and out.stderr.strip().count("\n") == 0 and "no_such_column" in out.stderr
@@ -166,4 +180,9 @@ def test_rl_true_and_publish_put_a_column_on_a_copy_of_the_committed_results(tmp
     assert len(again.stderr.strip().splitlines()) == 1
     assert "[benchmark] estimate rl: 0 s for 0 job(s) to go" in again.stdout, again.stdout  # resumed: all done
     assert "job 1/1 already done: untrained seed 0" in again.stdout
+    pieces = json.loads((b / "benchmark.json").read_text())["pieces"]  # each run of the command: the measured time
+    assert [x["parts"] for x in pieces] == [["table1", "table2", "table3", "table4", "rl"]] * 2
+    assert pieces[0]["rc"] == 0 and pieces[0]["wall_s"] > pieces[1]["wall_s"] > 0
+    status = _run("status", f"sweep_dir={b}", timeout=60)
+    assert "[status] benchmark measured so far: " in status.stdout and "over 2 run(s) of the command" in status.stdout
     assert _digest(ROOT / "docs" / "results") == committed
