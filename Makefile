@@ -116,9 +116,9 @@ clean:
 
 # The whole benchmark (issue 39): every committed column of tables 1-4 (the anchors' too) and the RL table, one
 # resumable command (about 14 h on 2 cores by the committed times; the same command resumes; it prints its estimate
-# first): make benchmark PROFILE=cpu [BENCH_DIR=multirun/benchmark-cpu] [SEEDS=...] [DRY_RUN=true]
+# first): make benchmark PROFILE=cpu [BENCH_DIR=multirun/benchmark-cpu] [SEEDS=...] [PARTS=table1,rl] [DRY_RUN=true]
 # Time left: python -m sweeps.run status sweep_dir=$(BENCH_DIR)
 BENCH_DIR ?= multirun/benchmark-$(PROFILE)
 benchmark: $(STAMP)
 	$(BIN)/python -m sweeps.run benchmark columns=all profile=$(PROFILE) rl=true sweep_dir=$(BENCH_DIR) \
-		$(if $(SEEDS),seeds=$(SEEDS)) $(if $(DRY_RUN),dry_run=$(DRY_RUN))
+		$(if $(SEEDS),seeds=$(SEEDS)) $(if $(PARTS),parts=$(PARTS)) $(if $(DRY_RUN),dry_run=$(DRY_RUN))
