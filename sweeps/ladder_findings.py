@@ -20,6 +20,7 @@ No number is typed: the page is regenerated from the CSVs (a test compares the c
 
 from __future__ import annotations
 
+import re
 import statistics
 import sys
 from pathlib import Path
@@ -32,6 +33,8 @@ from sweeps.common import SWEEPS
 
 CLUSTERED = 2.0  # sequence-clustering ratio above which a representation clusters by sequence (issue 37)
 REPAIRED = 1.3  # ... and at or below which the five priors count as repaired there
+RL_DEFINITION = SWEEPS / "rl_ladders.yaml"  # RL under distraction: its points, columns and seeds
+RL_CSV = "rl-ladders.csv"  # ... and its collected CSV (sweeps.collect_rl_ladder), beside the ladder CSVs
 
 
 def definition(stem: str) -> tuple[dict, str]:
@@ -112,6 +115,17 @@ def motion_verdict(cluster: dict, four: str, shown: list[int]) -> str:
 
 def claim_lines(d: dict, cluster: dict, shown: list[int]) -> list[str]:
     """The verdict on each claim of the definition's ``claims``: holds / does not hold / holds up to level L."""
+    return [f"- Claim: {CLAIMS[claim]}: {verdict}." for claim, verdict in claim_verdicts(d, cluster, shown)]
+
+
+def short(verdict: str) -> str:
+    """A verdict's deciding words: its bold part ("holds from L2", "does not hold"), else its first clause."""
+    m = re.search(r"\*\*(.+?)\*\*", verdict)
+    return m.group(1) if m else verdict.split(":")[0]
+
+
+def claim_verdicts(d: dict, cluster: dict, shown: list[int]) -> list[tuple[str, str]]:
+    """(claim, verdict) for each claim of the definition's ``claims``."""
     four, five = d["roles"].get("four"), d["roles"].get("five")
     m4, m5 = means(cluster, four), means(cluster, five)
     clustered = [lv for lv in shown if lv in m4 and m4[lv] > CLUSTERED]
@@ -144,8 +158,18 @@ def claim_lines(d: dict, cluster: dict, shown: list[int]) -> list[str]:
             verdict = motion_verdict(cluster, four, shown)
         else:
             raise ValueError(f"{d['name']}: unknown claim {claim!r} (known: {', '.join(CLAIMS)})")
-        out.append(f"- Claim: {CLAIMS[claim]}: {verdict}.")
+        out.append((claim, verdict))
     return out
+
+
+def heading(d: dict, profile: str) -> str:
+    return f"{d['name']}, profile {profile}: {d['knob']}"
+
+
+def anchor(text: str) -> str:
+    """The markdown anchor of a heading of plain text: lower case, letters, digits, ``_``, spaces and hyphens kept,
+    spaces to hyphens (GitHub's rule for such text)."""
+    return "".join(ch for ch in text.lower() if ch.isalnum() or ch in "_ -").replace(" ", "-")
 
 
 def ladder_section(path: Path) -> list[str]:
@@ -156,7 +180,7 @@ def ladder_section(path: Path) -> list[str]:
     levels = sorted({(r["level"], r["knob_value"]) for r in rows})
     seeds = sorted({r["seed"] for r in rows})
     shown = [lv for lv, _ in levels]
-    lines = [f"## {d['name']}, profile {profile}: {d['knob']}", "",
+    lines = [f"## {heading(d, profile)}", "",
              f"Preset `{d['dataset']}`; levels {', '.join(f'L{lv} = {_value(v)}' for lv, v in levels)}; seeds "
              f"{', '.join(map(str, seeds))}; data: [{path.name}]({path.name}), figure "
              f"[{path.stem}.png]({path.stem}.png).", ""]
@@ -213,6 +237,63 @@ def ladder_section(path: Path) -> list[str]:
     return lines + [""]
 
 
+def expected_columns(d: dict, profile: str) -> list[str]:
+    """The columns reported under ``profile``: the definition's ``report_columns`` for it, else all its columns."""
+    return list((d.get("report_columns") or {}).get(profile) or [c["column"] for c in d["columns"]])
+
+
+def coverage(rows: list[dict], d: dict, profile: str) -> tuple[int, list[tuple[str, int, int]]]:
+    """(cells expected, the (column, level, seed) cells without a validation KNN-MSE ratio) of a ladder CSV."""
+    ratio = cells(rows, "knn_mse_ratio")
+    want = [(c, lv["level"], int(s)) for c in expected_columns(d, profile) for lv in d["levels"] for s in d["seeds"]]
+    return len(want), [w for w in want if w[2] not in ratio.get(w[0], {}).get(w[1], {})]
+
+
+def rl_glance(folder: Path) -> list[str]:
+    """The RL part's line: cells run of the RL ladder's definition, and KNN-MSE's rank correlation with success."""
+    from sweeps.collect_rl_ladder import correlation  # lazy: the RL collector, only for this line
+    from sweeps.collect_rl_ladder import read_csv as read_rl
+
+    d = yaml.safe_load(RL_DEFINITION.read_text())
+    want = [(p["point"], c["column"], int(s)) for p in d["points"] for c in d["columns"] for s in d["seeds"]]
+    path = Path(folder) / RL_CSV
+    if not path.is_file():
+        return [f"- RL under distraction ({RL_DEFINITION.name}): not run yet, 0 of {len(want)} (point, column, seed) "
+                "cells."]
+    rows = read_rl(path)
+    have = {(r["point"], r["column"], r["seed"]) for r in rows if r["metric"] == "success_rate"}
+    rho, used = correlation(rows, "success_rate")
+    missing = sorted(set(want) - have)
+    return [f"- RL under distraction ({RL_DEFINITION.name}, [{RL_CSV}]({RL_CSV}), [{path.stem}.md]({path.stem}.md)): "
+            f"{len(set(want) & have)} of {len(want)} (point, column, seed) cells"
+            + (f" (missing: {', '.join(sorted({f'{p} {c}' for p, c, _ in missing}))})" if missing else "")
+            + f"; Spearman's rho of mean KNN-MSE ÷ floor with mean success over {len(used)} (column, point) cells "
+            + (f"{rho:+.2f} (a good predictor is negative)." if rho == rho else
+               "undefined (fewer than three cells, or a side constant).")]
+
+
+def glance(paths: list[Path], folder: Path) -> list[str]:
+    """The issue's goals at a glance: each ladder's cells and claims' verdicts, and the RL part."""
+    lines = ["## At a glance", "",
+             "| ladder | profile | cells (column × level × seed) | four priors cluster from | five priors there | "
+             "claims |", "|---|---|---|---|---|---|"]
+    for path in paths:
+        rows = read_csv(path)
+        d, profile = definition(path.stem)
+        cluster = cells(rows, "seq_cluster_ratio")
+        shown = sorted({r["level"] for r in rows})
+        n, missing = coverage(rows, d, profile)
+        four, five = d["roles"].get("four"), d["roles"].get("five")
+        lv = first_clustered(cluster, four) if four in cluster else None
+        there = _cell(cluster, five, lv) if lv is not None and five in cluster else "—"
+        claims = "; ".join(f"{claim}: {short(v)}" for claim, v in claim_verdicts(d, cluster, shown))
+        cov = f"{n - len(missing)} of {n}" + (" (complete)" if not missing else
+                                              f" (missing {', '.join(sorted({c for c, _, _ in missing}))})")
+        lines.append(f"| [{d['name']}](#{anchor(heading(d, profile))}) | {profile} | {cov} | "
+                     f"{'never' if lv is None else f'L{lv}'} | {there} | {claims or '—'} |")
+    return lines + [""] + rl_glance(folder) + [""]
+
+
 def findings_page(folder: Path) -> str:
     paths = sorted(Path(folder).glob("ladder-*.csv"))
     lines = ["# Robustness as curves: the severity ladders", "",
@@ -223,6 +304,8 @@ def findings_page(folder: Path) -> str:
              "[the ladders' protocol](ladders-protocol.md).", ""]
     if not paths:
         lines.append("No ladder has been collected yet.")
+    else:
+        lines += glance(paths, Path(folder))
     for p in paths:
         lines += ladder_section(p)
     return "\n".join(lines).rstrip() + "\n"

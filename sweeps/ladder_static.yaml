@@ -26,4 +26,7 @@ seeds: [0, 1, 2]
 profiles:
   cpu: [profile=cpu]
   pretrained: [profile=pretrained]  # issue 37: supervised, four and five priors (columns=...)
+# the columns reported under a profile, where not all of them (the findings' completeness check, ladders.md)
+report_columns:
+  pretrained: [ground_truth, supervised, priors4_freeze3, priors5_freeze3]
 overrides: []

@@ -187,3 +187,33 @@ def test_the_recipes_ladder_composes(tmp_path):
                                   f"experiment=cols/{d['columns'][1]['column']}", "seed=0"])
         assert dict(cfg.dataset.scene_kwargs) == lv["scene_kwargs"]
         make_env(d["dataset"], image_size=16, **lv["scene_kwargs"]).close()
+
+
+def test_at_a_glance_counts_cells_and_shortens_verdicts(tmp_path):
+    from sweeps.ladder_findings import anchor, coverage, rl_glance, short
+
+    d = {"columns": [{"column": "a"}, {"column": "b"}], "levels": [{"level": 0}, {"level": 1}], "seeds": [0, 1],
+         "report_columns": {"pretrained": ["a"]}}
+    rows = [{"column": "a", "level": lv, "seed": s, "split": "val", "metric": "knn_mse_ratio", "value": 1.0}
+            for lv in (0, 1) for s in (0, 1)] + [
+           {"column": "b", "level": 0, "seed": 0, "split": "val", "metric": "knn_mse_ratio", "value": 2.0}]
+    assert coverage(rows, d, "cpu") == (8, [("b", 0, 1), ("b", 1, 0), ("b", 1, 1)])
+    assert coverage(rows, d, "pretrained") == (4, [])  # the profile's reported columns only
+    assert short("**holds from L2** (the four priors ...)") == "holds from L2"
+    assert short("not tested: the four priors cluster at no level") == "not tested"
+    assert anchor("ladder_static, profile cpu: second-arm pose spread") == \
+        "ladder_static-profile-cpu-second-arm-pose-spread"
+    assert rl_glance(tmp_path) == ["- RL under distraction (rl_ladders.yaml): not run yet, 0 of 45 (point, column, "
+                                   "seed) cells."]
+    with open(tmp_path / "rl-ladders.csv", "w", newline="") as f:  # two cells of one point, a learned one worse
+        w = csv.writer(f)
+        w.writerow(["point", "ladder", "level", "column", "seed", "split", "metric", "value"])
+        for col, knn, success in (("ground_truth", 1.0, 0.8), ("priors5", 4.0, 0.3), ("random", 9.0, 0.4)):
+            w.writerow(["static-L0", "ladder_static", 0, col, 0, "eval", "success_rate", success])
+            w.writerow(["static-L0", "ladder_static", 0, col, 0, "val", "knn_mse_ratio", knn])
+    line = rl_glance(tmp_path)[0]
+    assert "3 of 45 (point, column, seed) cells (missing: randomization-L4 autoencoder," in line
+    # ranks: KNN (1, 2, 3), success (3, 1, 2): centred (-1, 0, 1) . (1, -1, 0) = -1 over norms² 2 and 2
+    assert "over 3 (column, point) cells -0.50" in line
+    (tmp_path / "rl-ladders.csv").write_text("\n".join((tmp_path / "rl-ladders.csv").read_text().splitlines()[:3]))
+    assert "over 1 (column, point) cells undefined (fewer than three cells" in rl_glance(tmp_path)[0]
