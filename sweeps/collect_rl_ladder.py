@@ -60,6 +60,10 @@ def state_rows(point_dir: Path) -> list[dict]:
         run = runs.get(f"{job.get('train')}_s{job['seed']}")
         metrics = Path(run) / "metrics.json" if run else None
         if metrics is None or not metrics.is_file():
+            if job.get("train") and (Path(job.get("dir", "")) / "rl.json").is_file():
+                print(f"sweeps.collect_rl_ladder: warning: {point_dir.name} {job['column']} seed {job['seed']}: no "
+                      f"encoder run recorded in sweep.json{'' if run else ' (its stage 1 still running?)'}: no state "
+                      "metrics for it", file=sys.stderr)
             continue
         val = json.loads(metrics.read_text()).get("val", {})
         out += [{"column": job["column"], "seed": job["seed"], "split": "val", "metric": m, "value": float(val[m])}

@@ -249,6 +249,13 @@ def coverage(rows: list[dict], d: dict, profile: str) -> tuple[int, list[tuple[s
     return len(want), [w for w in want if w[2] not in ratio.get(w[0], {}).get(w[1], {})]
 
 
+def _missing_cells(d: dict, missing: list[tuple[str, str, int]]) -> str:
+    """The RL cells not run, per point: ``point k of n``."""
+    n = len(d["columns"]) * len(d["seeds"])
+    counts = {p["point"]: sum(q == p["point"] for q, _, _ in missing) for p in d["points"]}
+    return ", ".join(f"{p} {k} of {n}" for p, k in counts.items() if k)
+
+
 def rl_glance(folder: Path) -> list[str]:
     """The RL part's line: cells run of the RL ladder's definition, and KNN-MSE's rank correlation with success."""
     from sweeps.collect_rl_ladder import correlation  # lazy: the RL collector, only for this line
@@ -266,7 +273,7 @@ def rl_glance(folder: Path) -> list[str]:
     missing = sorted(set(want) - have)
     return [f"- RL under distraction ({RL_DEFINITION.name}, [{RL_CSV}]({RL_CSV}), [{path.stem}.md]({path.stem}.md)): "
             f"{len(set(want) & have)} of {len(want)} (point, column, seed) cells"
-            + (f" (missing: {', '.join(sorted({f'{p} {c}' for p, c, _ in missing}))})" if missing else "")
+            + (f" (missing: {_missing_cells(d, missing)})" if missing else "")
             + f"; Spearman's rho of mean KNN-MSE ÷ floor with mean success over {len(used)} (column, point) cells "
             + (f"{rho:+.2f} (a good predictor is negative)." if rho == rho else
                "undefined (fewer than three cells, or a side constant).")]

@@ -212,7 +212,8 @@ def test_at_a_glance_counts_cells_and_shortens_verdicts(tmp_path):
             w.writerow(["static-L0", "ladder_static", 0, col, 0, "eval", "success_rate", success])
             w.writerow(["static-L0", "ladder_static", 0, col, 0, "val", "knn_mse_ratio", knn])
     line = rl_glance(tmp_path)[0]
-    assert "3 of 45 (point, column, seed) cells (missing: randomization-L4 autoencoder," in line
+    assert "3 of 45 (point, column, seed) cells (missing: static-L0 12 of 15, static-L4 15 of 15, randomization-L4 " \
+        "15 of 15)" in line
     # ranks: KNN (1, 2, 3), success (3, 1, 2): centred (-1, 0, 1) . (1, -1, 0) = -1 over norms² 2 and 2
     assert "over 3 (column, point) cells -0.50" in line
     (tmp_path / "rl-ladders.csv").write_text("\n".join((tmp_path / "rl-ladders.csv").read_text().splitlines()[:3]))
