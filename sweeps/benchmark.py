@@ -387,15 +387,8 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
                         planned_s=sum(x["estimate_s"] or 0.0 for x in p["parts"]))
         manifest.setdefault("started", datetime.now().isoformat(timespec="seconds"))
         write_json(manifest_path, manifest)
-        worst, t0, began, ran, said = 0, time.time(), datetime.now().isoformat(timespec="seconds"), [], [2]
-
-        def piece() -> None:  # this invocation's wall time: the benchmark's measured total is their sum
-            manifest.setdefault("pieces", []).append({
-                "started": began, "ended": datetime.now().isoformat(timespec="seconds"),
-                "wall_s": round(time.time() - t0, 1), "parts": ran, "rc": said[0], "host": socket.gethostname()})
-            write_json(manifest_path, manifest)
-
-        try:  # said[0]: the exit status (2 until known: a refusal raised on the way is the user's)
+        worst, t0, began, ran, status = 0, time.time(), datetime.now().isoformat(timespec="seconds"), [], 2
+        try:  # status: the exit status (2 until known: a refusal raised on the way is the user's)
             for part in p["parts"]:
                 if part["name"] not in run:
                     continue
@@ -410,18 +403,21 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
                       f"{part['dir']}", flush=True)
                 rc = run_part("sweeps.run", part["args"])
                 if rc >= 128:
-                    said[0] = rc
+                    status = rc
                     return record_stop(manifest, manifest_path, rc, "benchmark", f"in {part['name']}")
                 worst = max(worst, rc)
             board = merge(root, manifest, publish=_true(opts, "publish"))
             if run == names:
                 manifest["finished"] = datetime.now().isoformat(timespec="seconds")
             manifest.pop("stopped", None)
-            said[0] = worst
+            status = worst
             print(f"[benchmark] the leaderboard with the new rows: {board / 'leaderboard.md'}", flush=True)
             return worst
-        finally:
-            piece()
+        finally:  # this run's wall time: the benchmark's measured total is the sum of its pieces
+            manifest.setdefault("pieces", []).append({
+                "started": began, "ended": datetime.now().isoformat(timespec="seconds"),
+                "wall_s": round(time.time() - t0, 1), "parts": ran, "rc": status, "host": socket.gethostname()})
+            write_json(manifest_path, manifest)
 
 
 # ------------------------------------------------------------------------------------------ merging
