@@ -155,6 +155,11 @@ def test_merge_keeps_the_cells_a_folder_lacks(tmp_path):
     assert sum(r["metric"] == "wall_time_s" for r in read_csv(csv_path)) == 3  # one job row per cell, none twice
     assert "Merged: 1 of the 3 (point, column, seed) cells are the rows of `rl-ladders.csv`" in \
         (tmp_path / "out" / "rl-ladders.md").read_text()
+    # the folder has every cell of the CSV it merges: nothing was kept, and the page does not say "Merged: 0"
+    assert collect_main([str(second), "--out", str(tmp_path / "o3"), "--no-figure"]) == 0
+    assert collect_main([str(second), "--out", str(tmp_path / "o4"), "--merge", str(tmp_path / "o3" / "rl-ladders.csv"),
+                         "--no-figure"]) == 0
+    assert "Merged" not in (tmp_path / "o4" / "rl-ladders.md").read_text()
     other = tmp_path / "other.csv"
     with open(other, "w", newline="") as f:
         w = csv.writer(f)
