@@ -85,8 +85,8 @@ from sweeps.common import (
 from sweeps.folders import CollectError
 from sweeps.lock import SweepLock
 from sweeps.rows import FIELDS, JOB_SPLIT, WALL_TIME, read_rows
+from sweeps.status import costs_text, fmt_duration, job_costs, parallelism, sweep_jobs
 from sweeps.status import estimate as status_estimate
-from sweeps.status import fmt_duration, parallelism, sweep_jobs
 from sweeps.status import status_lines as part_status
 
 PART_OPTIONS = ("profile", "jobs", "threads", "launcher", "runner", "data_root", "rerun")
@@ -251,13 +251,13 @@ def plan(d: dict, opts: dict, extra: list[str], root: Path) -> dict:
         measured = committed_times(results, stem)
         documented, doc_mean = documented_times(d["times"], results, profile, int(t["table"]))
         done = _done_jobs(folder)
-        todo, unknown, how = _part_estimate(names, part_seeds, done, measured, documented, doc_mean)
+        todo, unknown, how, job_s = _part_estimate(names, part_seeds, done, measured, documented, doc_mean)
         parts.append({"name": name, "kind": "table", "table": int(t["table"]), "definition": t["path"],
                       "definition_name": t["name"], "dataset": t["dataset"], "columns": columns,
                       "new": names if every else asked, "floor": floor, "seeds": part_seeds, "dir": str(folder),
                       "estimate_s": todo / jobs if not unknown or todo else None, "unknown_jobs": unknown,
                       "jobs_left": sum((c, s) not in done for c in names for s in part_seeds),
-                      "how": how,
+                      "how": how, "job_s": job_s,
                       "args": [str(root / f"{name}.yaml"), f"sweep_dir={folder}",
                                f"seeds={','.join(map(str, part_seeds))}", *passed, *extra]})
     if _true(opts, "rl"):
@@ -290,8 +290,8 @@ def _rl_part(d, path: Path, profile, every, asked, seeds, parts, root, results, 
     measured = committed_times(results, RL_STEM)
     documented, doc_mean = documented_times(d["times"], results, profile, None)
     done = _done_jobs(folder)
-    total, unknown, how = _part_estimate([c["column"] for c in columns], part_seeds, done, measured, documented,
-                                         doc_mean)
+    total, unknown, how, job_s = _part_estimate([c["column"] for c in columns], part_seeds, done, measured,
+                                                documented, doc_mean)
     jobs = int(rl.get("jobs", 1))
     return {"name": "rl", "kind": "rl", "definition": str(path), "definition_name": rl.get("name", path.stem),
             "rl": {**rl, "columns": columns, "name": rl.get("name", path.stem)}, "columns": columns,
@@ -299,7 +299,7 @@ def _rl_part(d, path: Path, profile, every, asked, seeds, parts, root, results, 
             "sources": {} if every else {c["column"]: c.get("train") or c["obs"] for c in columns},
             "seeds": part_seeds, "dir": str(folder), "estimate_s": total / jobs if not unknown or total else None,
             "unknown_jobs": unknown, "jobs_left": sum((c["column"], s) not in done for c in columns
-                                                       for s in part_seeds), "how": how,
+                                                       for s in part_seeds), "how": how, "job_s": job_s,
             "args": [str(root / "rl.yaml"), f"sweep_dir={folder}", f"reuse={source['dir']}",
                      f"seeds={','.join(map(str, part_seeds))}",
                      *([f"data_root={opts['data_root']}"] if opts.get("data_root") else [])]}
@@ -313,16 +313,18 @@ def committed_columns(t: dict, results: Path, stem: str) -> list[str]:
     return [c for c in names if c in have] or names
 
 
-def _part_estimate(names, seeds, done, measured, documented, doc_mean) -> tuple[float, int, str]:
-    """(seconds of the jobs to go, one after the other; how many have no time; the sources, grouped)."""
-    total, unknown, groups = 0.0, 0, {}
+def _part_estimate(names, seeds, done, measured, documented, doc_mean) -> tuple[float, int, str, dict]:
+    """(seconds of the jobs to go, one after the other; how many have no time; the sources, grouped; {column:
+    seconds a job, None when unknown})."""
+    total, unknown, groups, per = 0.0, 0, {}, {}
     for c in names:
         secs, source = job_seconds(c, measured, documented, doc_mean)
+        per[c] = secs
         n = sum((c, s) not in done for s in seeds)
         unknown += n if secs is None else 0
         total += (secs or 0.0) * n
         groups.setdefault(source, []).append(f"{c} {fmt_duration(secs)}" if secs is not None else c)
-    return total, unknown, "; ".join(f"{src}: {', '.join(cs)}" for src, cs in groups.items())
+    return total, unknown, "; ".join(f"{src}: {', '.join(cs)}" for src, cs in groups.items()), per
 
 
 def estimate_lines(p: dict) -> list[str]:
@@ -552,6 +554,32 @@ def _publish(written: list[Path], results: Path) -> None:
 
 
 # ------------------------------------------------------------------------------------------ status
+def part_left(rows: list[dict], planned: dict, parallel: int) -> tuple[float | None, bool]:
+    """(seconds a started part has left, whether some job's time is unknown): each job to go at the mean wall time
+    of its column's done jobs, or, for a column with none done yet, at the plan's seconds for it (``planned``: the
+    part's ``job_s``), less what a running job has run; ``parallel`` jobs at a time. Unlike a lone sweep's
+    estimate it never prices a column by the others' done jobs: the first done columns of a table (the ground
+    truth, a few seconds) say nothing of the autoencoder's minutes."""
+    todo = [r for r in rows if r["state"] != "done"]
+    if not todo:
+        return 0.0, False
+    by_col: dict = {}
+    for r in rows:
+        if r["state"] == "done" and isinstance(r["wall_time_s"], (int, float)):
+            by_col.setdefault(r["column"], []).append(float(r["wall_time_s"]))
+    left, partial = 0.0, False
+    for r in todo:
+        times = by_col.get(r["column"])
+        per = statistics.fmean(times) if times else planned.get(r["column"])
+        if per is None:
+            partial = True
+            continue
+        left += max(0.0, per - (r["elapsed_s"] or 0.0)) if r["state"] == "running" else per
+    if partial and not left:
+        return None, True
+    return left / max(1, min(parallel, len(todo))), partial
+
+
 def status_lines(root: Path) -> list[str]:
     """``status`` of a benchmark folder: a line for the benchmark, each part's table-sweep status, the time left."""
     manifest = json.loads((Path(root) / MANIFEST).read_text())
@@ -560,6 +588,7 @@ def status_lines(root: Path) -> list[str]:
     lines = [f"[status] benchmark {manifest.get('name')} ({what}; profile {manifest.get('profile')}): "
              f"{len(manifest.get('parts', []))} parts"]
     total, partial = 0.0, False
+    spent: list[tuple[str, int, float]] = []  # (part/column, done jobs, job seconds) over every part
     for part in manifest.get("parts", []):
         folder = Path(part["dir"])
         if not (folder / "sweep.json").is_file():
@@ -567,9 +596,20 @@ def status_lines(root: Path) -> list[str]:
             lines.append(f"[status] part {part['name']}: not started (estimate {fmt_duration(left)})")
         else:
             lines.append(f"[status] part {part['name']}:")
-            lines += ["  " + x for x in part_status(folder)]
+            own = part_status(folder)
             m, rows = sweep_jobs(folder)
-            left, _how, part_partial = status_estimate(rows, parallelism(m))
+            spent += [(f"{part['name']} {c}", n, t) for c, n, t in job_costs(rows)[2]]
+            if "job_s" in part:  # the plan's seconds for the columns with no done job yet
+                left, part_partial = part_left(rows, part["job_s"], parallelism(m))
+                if all(r["state"] == "done" for r in rows):
+                    own[-1] = "[status] nothing left"
+                else:
+                    own[-1] = (f"[status] {'time left unknown' if left is None else f'about {fmt_duration(left)} left'}"
+                               f"{', partial' if part_partial and left is not None else ''} (each job to go at its "
+                               "column's done jobs' mean, else at the plan's time for the column)")
+            else:  # a folder planned before job_s was recorded: the sweep's own estimate
+                left, _how, part_partial = status_estimate(rows, parallelism(m))
+            lines += ["  " + x for x in own]
             if left is None:  # no job done yet there: the planned estimate
                 left = part.get("estimate_s")
             partial = partial or part_partial
@@ -579,6 +619,11 @@ def status_lines(root: Path) -> list[str]:
     board = Path(root) / BOARD / "leaderboard.md"
     lines.append(f"[status] benchmark: about {fmt_duration(total)} left{', partial' if partial else ''}"
                  + (f"; merged: {board}" if board.is_file() else ""))
+    if spent:
+        spent.sort(key=lambda x: (-x[2], x[0]))
+        job_s, parts = sum(x[2] for x in spent), len({x[0].split()[0] for x in spent})
+        lines.append(f"[status] benchmark job time so far: {job_s:.0f} s over {sum(x[1] for x in spent)} done jobs "
+                     f"in {parts} part(s); costliest: {costs_text(spent, job_s, top=5)}")
     pieces = manifest.get("pieces") or []
     if pieces:
         hosts = sorted({x.get("host", "?") for x in pieces})

@@ -72,6 +72,39 @@ def _column_times(rows: list[dict]) -> tuple[dict, list[float]]:
     return by_col, [t for times in by_col.values() for t in times]
 
 
+def job_costs(rows: list[dict]) -> tuple[float, int, list[tuple[str, int, float]]]:
+    """(job seconds of the done jobs, their number, [(column, done jobs, their seconds)] costliest first): where a
+    sweep's time went. Job seconds add each job's own ``wall_time_s``: with 2 jobs at a time they are about twice
+    the sweep's wall time."""
+    by_col, overall = _column_times(rows)
+    items = sorted(((c, len(t), sum(t)) for c, t in by_col.items()), key=lambda x: (-x[2], x[0]))
+    return sum(overall), len(overall), items
+
+
+def costs_text(items: list[tuple[str, int, float]], total: float, top: int = 3) -> str:
+    """``autoencoder 1800 s over 5 jobs (34 %), vae ...; the other 12 columns 1866 s (35 %)``: the ``top``
+    costliest of ``items`` (labels, job counts, seconds; as :func:`job_costs` gives them) with their share of
+    ``total``, then the rest together."""
+    def share(s: float) -> str:
+        return f"{100 * s / total:.0f} %" if total > 0 else "n/a"
+
+    head = [f"{c} {s:.0f} s over {n} job{'s' if n != 1 else ''} ({share(s)})" for c, n, s in items[:top]]
+    rest = items[top:]
+    if rest:
+        s = sum(x[2] for x in rest)
+        head.append(f"the other {len(rest)} column{'s' if len(rest) != 1 else ''} {s:.0f} s ({share(s)})")
+    return ", ".join(head)
+
+
+def costs_line(rows: list[dict]) -> str | None:
+    """``[status] job time: ...`` (see :func:`job_costs`, :func:`costs_text`); None when no job is done."""
+    total, n, items = job_costs(rows)
+    if not n:
+        return None
+    return (f"[status] job time: {total:.0f} s over {n} done job{'s' if n != 1 else ''}; "
+            f"costliest: {costs_text(items, total)}")
+
+
 def job_left(row: dict, by_col: dict, overall: list[float]) -> float | None:
     """Seconds one job has left: the mean wall time of the done jobs of its column (a job not started yet, of a
     column with none done: the mean of all done jobs), less what a running job has run (at least 0). None for a
@@ -194,6 +227,9 @@ def status_lines(sweep_dir: str | Path) -> list[str]:
             extra = ""
         where = f"  {Path(r['dir']).name}" if r["dir"] else ""
         lines.append(f"  {label}  {r['state']:<11} {extra}{where}".rstrip())
+    costs = costs_line(rows)
+    if costs:
+        lines.append(costs)
     left, how, partial = estimate(rows, parallelism(manifest))
     lines.append(f"[status] {_left_text(left, partial)} ({how})")
     return lines

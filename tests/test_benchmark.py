@@ -186,3 +186,72 @@ def test_rl_true_and_publish_put_a_column_on_a_copy_of_the_committed_results(tmp
     status = _run("status", f"sweep_dir={b}", timeout=60)
     assert "[status] benchmark measured so far: " in status.stdout and "over 2 run(s) of the command" in status.stdout
     assert _digest(ROOT / "docs" / "results") == committed
+
+
+def test_job_costs_name_the_costliest_columns_with_their_shares():
+    from sweeps.status import costs_line, costs_text, job_costs
+
+    rows = [{"column": c, "state": st, "wall_time_s": t} for c, st, t in [
+        ("ae", "done", 300.0), ("ae", "done", 300.0), ("vae", "done", 200.0), ("gt", "done", 50.0),
+        ("pca", "done", 30.0), ("pca", "done", 20.0), ("pca", "running", None), ("gt", "failed", None)]]
+    total, n, items = job_costs(rows)
+    assert (total, n) == (900.0, 6)  # only the done jobs count
+    assert items == [("ae", 2, 600.0), ("vae", 1, 200.0), ("gt", 1, 50.0), ("pca", 2, 50.0)]  # ties by name
+    assert costs_text(items, total, top=2) == ("ae 600 s over 2 jobs (67 %), vae 200 s over 1 job (22 %), "
+                                               "the other 2 columns 100 s (11 %)")
+    assert costs_line(rows).startswith("[status] job time: 900 s over 6 done jobs; costliest: ae 600 s")
+    assert costs_line([{"column": "ae", "state": "running", "wall_time_s": None}]) is None
+
+
+def _job(folder: Path, n: int, column: str, seed: int, state: str, seconds: float) -> None:
+    from sweeps.folders import write_pid_file
+
+    d = folder / f"{n}_{column}_s{seed}"
+    (d / ".hydra").mkdir(parents=True)
+    (d / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump([f"experiment=cols/{column}", f"seed={seed}"]))
+    if state == "done":
+        (d / "metrics.json").write_text(json.dumps({"status": "ok", "wall_time_s": seconds}))
+    else:  # running for ``seconds``: a pid file of this test's own process (alive)
+        import time
+
+        info = json.loads(write_pid_file(d).read_text())
+        (d / "job.pid").write_text(json.dumps({**info, "started": time.time() - seconds}))
+
+
+def test_status_of_a_started_part_prices_its_columns_by_the_plan_not_by_the_first_done_ones(tmp_path):
+    """Table 2 just started: the ground truth done at 3 s a job, an autoencoder running for 100 s, planned at 400 s a
+    job. The part's time left is each job at its column's done mean, else at the plan's time (not 3 s for every
+    job, as a lone sweep's estimate would say); the job time names the costliest columns, over the parts."""
+    from sweeps.benchmark import part_left, status_lines
+
+    root = tmp_path / "b"
+    t1, t2 = root / "table1", root / "table2"
+    jobs = {t1: [("gt", 0, "done", 5.0), ("ae", 0, "done", 360.0)],
+            t2: [("gt", 0, "done", 3.0), ("gt", 1, "done", 3.0), ("ae", 0, "running", 100.0)]}
+    expected = {t1: [("gt", 0), ("ae", 0)], t2: [(c, s) for c in ("gt", "ae", "vae") for s in (0, 1)]}
+    for folder, js in jobs.items():
+        folder.mkdir(parents=True)
+        (folder / "sweep.json").write_text(json.dumps({
+            "name": folder.name, "dataset": "d", "profile": "cpu", "jobs": 2,
+            "expected": [{"column": c, "seed": s} for c, s in expected[folder]]}))
+        for n, j in enumerate(js):
+            _job(folder, n, *j)
+    plan_s = {"gt": 50.0, "ae": 400.0, "vae": 600.0}
+    (root / "benchmark.json").write_text(json.dumps({"name": "b", "columns": "all", "profile": "cpu", "parts": [
+        {"name": "table1", "dir": str(t1), "estimate_s": 0.0, "job_s": plan_s},
+        {"name": "table2", "dir": str(t2), "estimate_s": 1000.0, "job_s": plan_s},
+        {"name": "table3", "dir": str(root / "table3"), "estimate_s": 7200.0}]}))
+    # to go in table 2: ae s0 (400 - 100 s), ae s1 (400), vae s0 and s1 (600 each), 2 at a time: 950 s
+    from sweeps.status import sweep_jobs
+
+    left, partial = part_left(sweep_jobs(t2)[1], plan_s, 2)
+    assert left == pytest.approx(950.0, abs=2.0) and not partial
+    assert part_left(sweep_jobs(t2)[1], {"gt": 50.0, "ae": 400.0}, 2)[1]  # vae with no time: partial
+    lines = status_lines(root)
+    assert "  [status] nothing left" in lines  # table 1
+    assert any(x.startswith("  [status] about 16 min left (each job to go at its column's done jobs' mean") for x in
+               lines), lines
+    assert lines[-2].startswith("[status] benchmark: about 2.3 h left")  # 950 s + table 3's 7 200 s
+    assert lines[-1] == ("[status] benchmark job time so far: 371 s over 4 done jobs in 2 part(s); costliest: table1 "
+                         "ae 360 s over 1 job (97 %), table2 gt 6 s over 2 jobs (2 %), table1 gt 5 s over 1 job "
+                         "(1 %)"), lines[-1]
