@@ -35,8 +35,9 @@ table only where the committed results have no floor of that table (a table the 
 committed ``wall_time_s`` rows of that (profile, table, column), else the documented time of that column
 (``benchmark_times.yaml``: the pages' hand-measured times), else the table's mean job by the same sources (a column
 with no time of its own: the line says so), else unknown; summed and divided by the jobs at a time (2 by default).
-Done jobs of a resumed part count 0. ``status`` gives each part's time left (``sweeps.status`` from its done jobs;
-the planned estimate for a part with none done yet) and their sum.
+Done jobs of a resumed part count 0; the plan keeps each part's seconds a job per column (``job_s``). ``status``
+gives each part's time left (its jobs to go at their column's done jobs' mean, else at ``job_s``; the planned
+estimate for a part with none done yet), their sum, and where the done jobs' time went (the costliest columns).
 
 **Pieces.** ``parts=`` runs only the named parts (``table1`` ... ``table4``, ``rl``) this time; the plan, the estimate
 and ``status`` stay the whole benchmark's. Every run of the command (complete, stopped or a ``parts=`` piece) adds an
@@ -409,6 +410,10 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
                     return record_stop(manifest, manifest_path, rc, "benchmark", f"in {part['name']}")
                 worst = max(worst, rc)
             board = merge(root, manifest, publish=_true(opts, "publish"))
+            from sweeps import reproduce  # lazy: as the merge's leaderboard
+
+            page, said = reproduce.write(root, manifest)
+            print(f"[benchmark] does the rerun give the committed numbers: {said} ({page})", flush=True)
             if run == names:
                 manifest["finished"] = datetime.now().isoformat(timespec="seconds")
             manifest.pop("stopped", None)

@@ -130,6 +130,8 @@ def test_toy_method_on_the_tiny_tables_ends_on_a_regenerated_leaderboard(tmp_pat
     assert "[benchmark] estimate: " in out.stdout
     for n in (1, 2, 3, 4):
         assert (b / f"table{n}-cpu-{TOY}.csv").is_file()
+    assert "[benchmark] does the rerun give the committed numbers: " in out.stdout
+    assert f"| `{TOY}` | " in (b / "reproduce.md").read_text()  # the toy: not committed
     board = (b / "leaderboard" / "leaderboard.md").read_text()
     row = next(x for x in board.splitlines() if f"`{TOY}`" in x)
     assert "new, other data" in row and row.count("(1)") == 4  # one seed on each of the four cpu tables
@@ -255,3 +257,53 @@ def test_status_of_a_started_part_prices_its_columns_by_the_plan_not_by_the_firs
     assert lines[-1] == ("[status] benchmark job time so far: 371 s over 4 done jobs in 2 part(s); costliest: table1 "
                          "ae 360 s over 1 job (97 %), table2 gt 6 s over 2 jobs (2 %), table1 gt 5 s over 1 job "
                          "(1 %)"), lines[-1]
+
+
+def test_verdict_of_a_rerun_against_the_committed_seeds():
+    from sweeps.reproduce import verdict
+
+    committed = {0: 1.0, 1: 2.0, 2: 3.0}  # mean 2, sample std 1
+    assert verdict(dict(committed), committed) == ("identical", True)
+    assert verdict({0: 1.0, 1: 2.0, 2: 3.0 + 1e-9}, committed) == ("identical", True)  # relative 3e-10
+    assert verdict({0: 2.0, 1: 3.0, 2: 4.0}, committed) == ("within the committed spread", True)  # gap 1 = 1 std
+    text, ok = verdict({0: 4.0, 1: 5.0, 2: 6.0}, committed)  # gap 3
+    assert not ok and "outside" in text and "(3.0 committed std)" in text
+    assert verdict({0: 1.0, 1: 2.0}, committed) == ("within the committed spread", True)  # fewer seeds: not identical
+    assert verdict({0: 5.0}, {0: 1.0}) == ("no committed spread (one seed)", None)
+    assert verdict({0: 1.0}, {}) == ("not committed", None)
+    assert verdict({}, committed) == ("not run here", None)
+    assert verdict({0: float("nan"), 1: 2.0, 2: 3.0}, {0: float("nan"), 1: 2.0, 2: 3.0}) == ("identical", True)
+
+
+def test_reproduce_page_of_a_benchmark_folder(tmp_path):
+    """A part with results beside the committed CSVs: one row per column it ran, its verdict, and the count line;
+    a part with no results says so; the command writes the page and a folder that is no benchmark is one line."""
+    from sweeps.reproduce import main, report
+
+    results, root = tmp_path / "results", tmp_path / "b"
+    results.mkdir()
+    (root / "table1").mkdir(parents=True)
+
+    def csv(path, rows):
+        path.write_text("column,seed,split,metric,value\n" + "".join(
+            f"{c},{s},val,knn_mse_ratio,{v!r}\n" for c, s, v in rows))
+
+    csv(results / "table1-cpu.csv", [("gt", s, 1.0) for s in range(3)] + [("ae", s, 10.0 + s) for s in range(3)])
+    csv(results / "table1-cpu-anchors.csv", [("vae", s, 50.0 + s) for s in range(3)])
+    csv(root / "table1" / "results.csv", [("gt", s, 1.0) for s in range(3)] + [("ae", s, 11.0 + s) for s in range(3)]
+        + [("vae", s, 60.0 + s) for s in range(3)] + [("toy", s, 2.0) for s in range(3)])
+    manifest = {"profile": "cpu", "results": str(results), "parts": [
+        {"name": "table1", "kind": "table", "table": 1, "dir": str(root / "table1"), "floor": "gt",
+         "new": ["gt", "ae", "vae", "toy"]},
+        {"name": "table2", "kind": "table", "table": 2, "dir": str(root / "table2"), "floor": "gt", "new": ["gt"]}]}
+    (root / "benchmark.json").write_text(json.dumps(manifest))
+    page, said = report(root)
+    assert said == ("2 of 3 compared columns reproduce (identical or within the committed spread); 1 do not; 1 cannot "
+                    "be compared")
+    assert "| `gt` | 1.00 ± 0.00 (3) | 1.00 ± 0.00 (3) | identical |" in page
+    assert "| `ae` | 12.0 ± 1.0 (3) | 11.0 ± 1.0 (3) | within the committed spread |" in page
+    assert "| `vae` | 61.0 ± 1.0 (3) | 51.0 ± 1.0 (3) | **outside** the committed spread (10.0 committed std) |" in page
+    assert "| `toy` | 2.00 ± 0.00 (3) | – | not committed |" in page
+    assert "## table2\n\nNo results yet" in page
+    assert main([str(root)]) == 0 and (root / "reproduce.md").read_text() == page
+    assert main([str(tmp_path)]) == 2

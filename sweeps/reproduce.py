@@ -1,0 +1,137 @@
+"""Does a benchmark's rerun give the committed numbers? ``python -m sweeps.reproduce <benchmark folder>``.
+
+For each part of a ``sweeps.run benchmark`` folder that has results (its ``results.csv`` / ``rl-results.csv``) and
+each column the part ran: the rerun's and the committed mean ± sample std over seeds of the part's headline metric
+(:data:`METRICS`: a table's validation KNN-MSE ÷ floor, the RL table's success rate), and a verdict
+(:func:`verdict`): *identical* (every seed both have within :data:`SAME_TOL`, relative), *within the committed
+spread* (the means differ by at most one committed std), *outside the committed spread* (by how many stds), or
+*not committed* / *no committed spread* (fewer than two committed seeds). Written to ``<folder>/reproduce.md``
+(by the benchmark's merge after every piece, and by this command) and printed. Reads CSVs only; nothing is
+selected on these numbers: they say whether a rerun (another machine, another day) lands where the committed
+rows did."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+from pathlib import Path
+
+from srl.files import write_text
+from sweeps.folders import CollectError
+from sweeps.leaderboard import cell_text
+from sweeps.rows import load, pieces, rl_files
+
+METRICS = {"table": ("val", "knn_mse_ratio", "val KNN-MSE ÷ floor"), "rl": ("eval", "success_rate", "success rate")}
+SAME_TOL = 1e-6
+OUT = "reproduce.md"
+
+
+def _finite(values: dict) -> dict:
+    return {s: v for s, v in values.items() if math.isfinite(v)}
+
+
+def verdict(new: dict[int, float], committed: dict[int, float]) -> tuple[str, bool | None]:
+    """(the verdict's text, whether the rerun reproduces: True, False, or None when it cannot say) for one column's
+    per-seed values, rerun and committed (non-finite values left out)."""
+    new, committed = _finite(new), _finite(committed)
+    if not new:
+        return "not run here", None
+    if not committed:
+        return "not committed", None
+    common = sorted(set(new) & set(committed))
+    if common and len(common) == len(new) == len(committed) and all(
+            abs(new[s] - committed[s]) <= SAME_TOL * max(abs(committed[s]), 1e-12) for s in common):
+        return "identical", True
+    if len(committed) < 2:
+        return "no committed spread (one seed)", None
+    gap = abs(statistics.fmean(new.values()) - statistics.fmean(committed.values()))
+    spread = statistics.stdev(committed.values())
+    if gap <= spread:
+        return "within the committed spread", True
+    times = f"{gap / spread:.1f}" if spread > 0 else "inf"
+    return f"**outside** the committed spread ({times} committed std)", False
+
+
+def _committed_files(part: dict, results: Path, profile: str) -> list[Path]:
+    return rl_files(results) if part["kind"] == "rl" else pieces(results, f"table{part['table']}-{profile}")
+
+
+def part_rows(part: dict, results: Path, profile: str) -> list[dict] | None:
+    """One dict per column the part ran (column, rerun, committed: {seed: value}; text, ok), or None when the part
+    has no results yet."""
+    folder = Path(part["dir"])
+    own = folder / ("rl-results.csv" if part["kind"] == "rl" else "results.csv")
+    if not own.is_file():
+        return None
+    split, metric, _label = METRICS[part["kind"]]
+    new = load([own], split)
+    committed = load(_committed_files(part, results, profile), split)
+    out = []
+    for col in dict.fromkeys([*part["new"], *([part["floor"]] if part.get("floor") else [])]):
+        a, b = new.get((col, metric), {}), committed.get((col, metric), {})
+        if not a and not b:
+            continue
+        text, ok = verdict(a, b)
+        out.append({"column": col, "rerun": a, "committed": b, "text": text, "ok": ok})
+    return out
+
+
+def report(root: Path, manifest: dict | None = None) -> tuple[str, str]:
+    """(the page: a table per part with results; its one-line summary over all of them). ``manifest``: the folder's
+    ``benchmark.json``, read when not given."""
+    manifest = manifest or json.loads((Path(root) / "benchmark.json").read_text())
+    profile, results = manifest["profile"], Path(manifest["results"])
+    body, counts = [], {True: 0, False: 0, None: 0}
+    for part in manifest["parts"]:
+        rows = part_rows(part, results, profile)
+        if rows is None:
+            body += [f"## {part['name']}", "", "No results yet (the part's results file is written when it ends).", ""]
+            continue
+        body += [f"## {part['name']} ({METRICS[part['kind']][2]})", "", "| column | rerun | committed | verdict |",
+                 "|---|---|---|---|"]
+        for r in rows:
+            counts[r["ok"]] += 1
+            body.append(f"| `{r['column']}` | {cell_text(r['rerun']) if r['rerun'] else '–'} | "
+                        f"{cell_text(r['committed']) if r['committed'] else '–'} | {r['text']} |")
+        body.append("")
+    said = f"{counts[True]} of {counts[True] + counts[False]} compared columns reproduce (identical or within the " \
+           f"committed spread); {counts[False]} do not; {counts[None]} cannot be compared"
+    head = ["# Does the rerun give the committed numbers?", "",
+            f"Benchmark folder `{Path(root).name}` (profile {profile}) against the committed results "
+            f"(`{results.name}/`), generated by `python -m sweeps.reproduce`: per column, the mean ± sample std over "
+            "seeds (their count in brackets) of the part's headline metric, rerun and committed; *identical*: every "
+            f"seed equal (relative {SAME_TOL:g}); *within the committed spread*: the means differ by at most one "
+            "committed std.", "", f"**{said}.**", ""]
+    return "\n".join(head + body).rstrip() + "\n", said
+
+
+def write(root: Path, manifest: dict | None = None) -> tuple[Path, str]:
+    """Write ``<root>/reproduce.md``; (its path, its summary line)."""
+    page, said = report(root, manifest)
+    out = Path(root) / OUT
+    write_text(out, page, "the reproduction page")
+    return out, said
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sweeps.reproduce", description=__doc__.splitlines()[0])
+    ap.add_argument("folder", type=Path, help="a sweeps.run benchmark folder (it has benchmark.json)")
+    args = ap.parse_args(argv)
+    if not (args.folder / "benchmark.json").is_file():
+        print(f"sweeps.reproduce: error: {args.folder}: not a benchmark folder (no benchmark.json)", file=sys.stderr)
+        return 2
+    try:
+        out, said = write(args.folder)
+    except CollectError as e:
+        print(f"sweeps.reproduce: error: {e}", file=sys.stderr)
+        return 2
+    print(out.read_text(), end="")
+    print(f"[reproduce] {said}: {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
