@@ -53,6 +53,7 @@ the new RL columns' table columns, the notes; with those of rows published befor
 ``python -m sweeps.leaderboard <sweep dir>/leaderboard`` regenerates them. ``publish=true`` also copies the new CSVs
 and that ``new-rows.json`` into the committed folder (refused when a CSV is there already) and regenerates its pages:
 the published rows stay marked (*new*, *other data*), and an RL column that no RL definition names keeps its row.
+After the merge, ``sweeps.reproduce`` writes ``<sweep dir>/reproduce.md``: each column run beside its committed rows.
 """
 
 from __future__ import annotations
