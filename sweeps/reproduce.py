@@ -108,10 +108,10 @@ def report(root: Path, manifest: dict | None = None) -> tuple[str, str]:
     return "\n".join(head + body).rstrip() + "\n", said
 
 
-def write(root: Path, manifest: dict | None = None) -> tuple[Path, str]:
-    """Write ``<root>/reproduce.md``; (its path, its summary line)."""
+def write(root: Path, manifest: dict | None = None, out: Path | None = None) -> tuple[Path, str]:
+    """Write ``<root>/reproduce.md`` (or ``out``); (its path, its summary line)."""
     page, said = report(root, manifest)
-    out = Path(root) / OUT
+    out = Path(out) if out is not None else Path(root) / OUT
     write_text(out, page, "the reproduction page")
     return out, said
 
@@ -119,12 +119,14 @@ def write(root: Path, manifest: dict | None = None) -> tuple[Path, str]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sweeps.reproduce", description=__doc__.splitlines()[0])
     ap.add_argument("folder", type=Path, help="a sweeps.run benchmark folder (it has benchmark.json)")
+    ap.add_argument("--out", type=Path, help=f"write the page there (default: <folder>/{OUT}), e.g. a copy in "
+                    "docs/results to commit")
     args = ap.parse_args(argv)
     if not (args.folder / "benchmark.json").is_file():
         print(f"sweeps.reproduce: error: {args.folder}: not a benchmark folder (no benchmark.json)", file=sys.stderr)
         return 2
     try:
-        out, said = write(args.folder)
+        out, said = write(args.folder, out=args.out)
     except CollectError as e:
         print(f"sweeps.reproduce: error: {e}", file=sys.stderr)
         return 2

@@ -306,4 +306,5 @@ def test_reproduce_page_of_a_benchmark_folder(tmp_path):
     assert "| `toy` | 2.00 ± 0.00 (3) | – | not committed |" in page
     assert "## table2\n\nNo results yet" in page
     assert main([str(root)]) == 0 and (root / "reproduce.md").read_text() == page
+    assert main([str(root), "--out", str(tmp_path / "copy.md")]) == 0 and (tmp_path / "copy.md").read_text() == page
     assert main([str(tmp_path)]) == 2
