@@ -292,6 +292,8 @@ def test_reproduce_page_of_a_benchmark_folder(tmp_path):
     csv(results / "table1-cpu-anchors.csv", [("vae", s, 50.0 + s) for s in range(3)])
     csv(root / "table1" / "results.csv", [("gt", s, 1.0) for s in range(3)] + [("ae", s, 11.0 + s) for s in range(3)]
         + [("vae", s, 60.0 + s) for s in range(3)] + [("toy", s, 2.0) for s in range(3)])
+    with open(root / "table1" / "results.csv", "a") as f:  # the jobs' wall times: ae 300 s a job, vae 100 s
+        f.write("".join(f"{c},{s},job,wall_time_s,{t}\n" for c, t in (("ae", 300.0), ("vae", 100.0)) for s in range(3)))
     manifest = {"profile": "cpu", "results": str(results), "parts": [
         {"name": "table1", "kind": "table", "table": 1, "dir": str(root / "table1"), "floor": "gt",
          "new": ["gt", "ae", "vae", "toy"]},
@@ -300,10 +302,13 @@ def test_reproduce_page_of_a_benchmark_folder(tmp_path):
     page, said = report(root)
     assert said == ("2 of 3 compared columns reproduce (identical or within the committed spread); 1 do not; 1 cannot "
                     "be compared")
-    assert "| `gt` | 1.00 ± 0.00 (3) | 1.00 ± 0.00 (3) | identical |" in page
-    assert "| `ae` | 12.0 ± 1.0 (3) | 11.0 ± 1.0 (3) | within the committed spread |" in page
-    assert "| `vae` | 61.0 ± 1.0 (3) | 51.0 ± 1.0 (3) | **outside** the committed spread (10.0 committed std) |" in page
-    assert "| `toy` | 2.00 ± 0.00 (3) | – | not committed |" in page
+    assert "| `gt` | 1.00 ± 0.00 (3) | 1.00 ± 0.00 (3) | identical | – |" in page
+    assert "| `ae` | 12.0 ± 1.0 (3) | 11.0 ± 1.0 (3) | within the committed spread | 300 |" in page
+    assert "| `vae` | 61.0 ± 1.0 (3) | 51.0 ± 1.0 (3) | **outside** the committed spread (10.0 committed std) | 100 |" \
+        in page
+    assert "| `toy` | 2.00 ± 0.00 (3) | – | not committed | – |" in page
+    assert ("Job time 1200 s over 6 jobs (each job's `wall_time_s`); costliest: ae 900 s over 3 jobs (75 %), vae 300 s "
+            "over 3 jobs (25 %).") in page
     assert "## table2\n\nNo results yet" in page
     assert main([str(root)]) == 0 and (root / "reproduce.md").read_text() == page
     assert main([str(root), "--out", str(tmp_path / "copy.md")]) == 0 and (tmp_path / "copy.md").read_text() == page
