@@ -87,7 +87,7 @@ from sweeps.common import (
 from sweeps.folders import CollectError
 from sweeps.lock import SweepLock
 from sweeps.rows import FIELDS, JOB_SPLIT, WALL_TIME, read_rows
-from sweeps.status import costs_text, fmt_duration, job_costs, parallelism, sweep_jobs
+from sweeps.status import column_times, costs_text, fmt_duration, job_costs, parallelism, sweep_jobs
 from sweeps.status import estimate as status_estimate
 from sweeps.status import status_lines as part_status
 
@@ -569,10 +569,7 @@ def part_left(rows: list[dict], planned: dict, parallel: int) -> tuple[float | N
     todo = [r for r in rows if r["state"] != "done"]
     if not todo:
         return 0.0, False
-    by_col: dict = {}
-    for r in rows:
-        if r["state"] == "done" and isinstance(r["wall_time_s"], (int, float)):
-            by_col.setdefault(r["column"], []).append(float(r["wall_time_s"]))
+    by_col, _every = column_times(rows)
     left, partial = 0.0, False
     for r in todo:
         times = by_col.get(r["column"])

@@ -63,7 +63,7 @@ def sweep_jobs(sweep_dir: str | Path) -> tuple[dict, list[dict]]:
     return manifest, rows
 
 
-def _column_times(rows: list[dict]) -> tuple[dict, list[float]]:
+def column_times(rows: list[dict]) -> tuple[dict, list[float]]:
     """({column: wall times of its done jobs}, every done job's wall time)."""
     by_col: dict = {}
     for r in rows:
@@ -76,7 +76,7 @@ def job_costs(rows: list[dict]) -> tuple[float, int, list[tuple[str, int, float]
     """(job seconds of the done jobs, their number, [(column, done jobs, their seconds)] costliest first): where a
     sweep's time went. Job seconds add each job's own ``wall_time_s``: with 2 jobs at a time they are about twice
     the sweep's wall time."""
-    by_col, overall = _column_times(rows)
+    by_col, overall = column_times(rows)
     items = sorted(((c, len(t), sum(t)) for c, t in by_col.items()), key=lambda x: (-x[2], x[0]))
     return sum(overall), len(overall), items
 
@@ -126,7 +126,7 @@ def estimate(rows: list[dict], parallel: int) -> tuple[float | None, str, bool]:
     todo = [r for r in rows if r["state"] != "done"]
     if not todo:
         return 0.0, "nothing left", False
-    by_col, overall = _column_times(rows)
+    by_col, overall = column_times(rows)
     if not overall:
         return None, "no job done yet", False
     lefts = [(r, job_left(r, by_col, overall)) for r in todo]
@@ -209,7 +209,7 @@ def status_lines(sweep_dir: str | Path) -> list[str]:
     if manifest.get("kind") != "rl":
         lines.append(data_line(manifest, rows))
     width = max([len(f"{r['column']} seed {r['seed']}") for r in rows] or [0])
-    by_col, overall = _column_times(rows)
+    by_col, overall = column_times(rows)
     for r in rows:
         label = f"{r['column']} seed {r['seed']}".ljust(width)
         if r["state"] == "done":
