@@ -6,7 +6,9 @@
 #
 # tables: a whole table sweep (`sweep_s`, its jobs being those of the committed `file`: columns x seeds, `parallel`
 #   at a time), so a job of it is sweep_s * parallel / jobs on average.
-# columns: the wall time of one job of these columns, [low, high] (the estimate takes their mean).
+# columns: the wall time of one job of these columns, [low, high] (the estimate takes their mean); a later entry of
+#   the same (profile, table, column) wins: the last ones are the whole benchmark's own measured means
+#   (docs/results/benchmark-cpu.md), for the columns whose older documented time was far off.
 # rl: the RL table's stage 2 (`sweep_s` for `jobs` jobs, `parallel` at a time), or per job of `columns`.
 tables:
   - {profile: cpu, table: 1, file: table1-cpu.csv, sweep_s: 561, parallel: 2, text: "561 s",
@@ -43,6 +45,14 @@ columns:
      page: docs/results/anchors.md}
   - {profile: cpu, table: 4, columns: [vae], job_s: [842, 972], text: "842–972 s for the VAE",
      page: docs/results/anchors.md}
+  - {profile: cpu, table: 1, columns: [autoencoder], job_s: [360, 360], text: "| autoencoder | 360 s |",
+     page: docs/results/benchmark-cpu.md}
+  - {profile: cpu, table: 1, columns: [vae], job_s: [323, 323], text: "| vae | 323 s |",
+     page: docs/results/benchmark-cpu.md}
+  - {profile: cpu, table: 2, columns: [autoencoder], job_s: [319, 319], text: "| autoencoder | 319 s |",
+     page: docs/results/benchmark-cpu.md}
+  - {profile: cpu, table: 2, columns: [vae], job_s: [260, 260], text: "| vae_srlzoo, vae | 267 s, 260 s |",
+     page: docs/results/benchmark-cpu.md}
 rl:
   - {profile: cpu, sweep_s: 7129, jobs: 15, parallel: 2, text: "stage 2 took 7 129 s (15 jobs)", page: docs/rl.md}
   - {profile: cpu, columns: [inverse, forward_inverse, reward_inverse, vae, split_ae_inverse_reward, priors5_inverse],
