@@ -599,7 +599,7 @@ def status_lines(root: Path) -> list[str]:
             lines.append(f"[status] part {part['name']}: not started (estimate {fmt_duration(left)})")
         else:
             lines.append(f"[status] part {part['name']}:")
-            own = part_status(folder)
+            own = part_status(folder, part.get("job_s"))
             m, rows = sweep_jobs(folder)
             spent += [(f"{part['name']} {c}", n, t) for c, n, t in job_costs(rows)[2]]
             if "job_s" in part:  # the plan's seconds for the columns with no done job yet

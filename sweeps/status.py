@@ -199,7 +199,9 @@ def data_line(manifest: dict, rows: list[dict]) -> str:
     return f"[status] data: {', '.join(parts) or 'no job done yet'}{disk}{flag}"
 
 
-def status_lines(sweep_dir: str | Path) -> list[str]:
+def status_lines(sweep_dir: str | Path, planned: dict | None = None) -> list[str]:
+    """``status``'s lines of a sweep folder. ``planned`` ({column: seconds a job}, a benchmark part's plan): a running
+    job of a column with no done job is given that time less what it has run, not "time left unknown"."""
     manifest, rows = sweep_jobs(sweep_dir)
     counts = {s: sum(r["state"] == s for r in rows) for s in STATES}
     title = manifest.get("name") or Path(sweep_dir).name
@@ -216,6 +218,8 @@ def status_lines(sweep_dir: str | Path) -> list[str]:
             extra = f"{r['wall_time_s']:.0f} s" if isinstance(r["wall_time_s"], (int, float)) else ""
         elif r["state"] == "running":
             left = job_left(r, by_col, overall)
+            if left is None and (planned or {}).get(r["column"]) is not None:
+                left = max(0.0, planned[r["column"]] - (r["elapsed_s"] or 0.0))
             extra = (f"for {fmt_duration(r['elapsed_s'])} (pid {r['pid']}), "
                      + (f"about {fmt_duration(left)} left" if left is not None else "time left unknown"))
         elif r["state"] == "interrupted":

@@ -251,6 +251,8 @@ def test_status_of_a_started_part_prices_its_columns_by_the_plan_not_by_the_firs
     assert part_left(sweep_jobs(t2)[1], {"gt": 50.0, "ae": 400.0}, 2)[1]  # vae with no time: partial
     lines = status_lines(root)
     assert "  [status] nothing left" in lines  # table 1
+    ae = next(x for x in lines if x.lstrip().startswith("ae seed 0") and "running" in x)
+    assert "about 5 min left" in ae, ae  # the plan's 400 s less the 100 s it has run, not "time left unknown"
     assert any(x.startswith("  [status] about 16 min left (each job to go at its column's done jobs' mean") for x in
                lines), lines
     assert lines[-2].startswith("[status] benchmark: about 2.3 h left")  # 950 s + table 3's 7 200 s
