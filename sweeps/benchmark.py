@@ -87,6 +87,7 @@ from sweeps.common import (
 from sweeps.folders import CollectError
 from sweeps.lock import SweepLock
 from sweeps.rows import FIELDS, JOB_SPLIT, WALL_TIME, read_rows
+from sweeps.rows import pieces as csv_pieces
 from sweeps.status import column_times, costs_text, fmt_duration, job_costs, parallelism, sweep_jobs
 from sweeps.status import estimate as status_estimate
 from sweeps.status import status_lines as part_status
@@ -310,7 +311,7 @@ def _rl_part(d, path: Path, profile, every, asked, seeds, parts, root, results, 
 def committed_columns(t: dict, results: Path, stem: str) -> list[str]:
     """The columns of table definition ``t`` that the committed results have under this profile (``<stem>.csv`` and
     its pieces), in the definition's order; all of its columns when none is committed."""
-    have = {r["column"] for f in _committed(results, stem) for r in read_rows(f, named="")}
+    have = {r["column"] for f in csv_pieces(results, stem) for r in read_rows(f, named="")}
     names = [c["column"] for c in t["columns"]]
     return [c for c in names if c in have] or names
 
@@ -475,7 +476,7 @@ def merge(root: Path, manifest: dict, publish: bool = False) -> Path:
             committed = []
         else:
             stem = f"table{part['table']}-{profile}"
-            committed = [r for f in _committed(results, stem) for r in read_rows(f, named="")]
+            committed = [r for f in csv_pieces(results, stem) for r in read_rows(f, named="")]
         sweep = json.loads((folder / "sweep.json").read_text()) if (folder / "sweep.json").is_file() else {}
         checksum = (sweep.get("data_checksum") or "?")[:12]
         same, why = (True, "")
@@ -514,7 +515,7 @@ def merge(root: Path, manifest: dict, publish: bool = False) -> Path:
             if not same and "other data" not in m:
                 m.append("other data")
     for stem, cols in replaced.items():  # the committed files, less the columns run again
-        for f in _committed(results, stem):
+        for f in csv_pieces(results, stem):
             keep = [r for r in read_rows(f, named="") if r["column"] not in cols]
             _write_rows(board / f.name, keep)
     for f in [*results.glob("table*-*.csv"), *results.glob(f"{RL_STEM}*.csv")]:  # the others, as they are
@@ -536,11 +537,6 @@ def merge(root: Path, manifest: dict, publish: bool = False) -> Path:
     if publish:
         _publish([*written, board / leaderboard.NEW_ROWS], results)
     return board
-
-
-def _committed(results: Path, stem: str) -> list[Path]:
-    main = results / f"{stem}.csv"
-    return ([main] if main.is_file() else []) + sorted(results.glob(f"{stem}-*.csv"))
 
 
 def _publish(written: list[Path], results: Path) -> None:
