@@ -17,8 +17,9 @@ ROOT = Path(__file__).resolve().parent.parent
 ENTRY_POINTS = {"srl.run.cli", "sim.generate", "srl.rl.cli", "srl.rl.throughput"}
 NO_FRAMEWORKS = ("lightning", "hydra", "omegaconf", "wandb")
 #: room -> (the frameworks it must not import, the srl packages it may import besides its own)
-#: what every room above the ground floor may use: the user's errors and the result-file writers (standard library)
-SHARED = {"srl.errors", "srl.files"}
+#: what every room above the ground floor may use: the user's errors, the result-file writers and the machine's facts
+#: (standard library)
+SHARED = {"srl.errors", "srl.files", "srl.machine"}
 ROOMS = {
     "srl/priors": (NO_FRAMEWORKS, {"srl.backbones"}),
     "srl/metrics": (NO_FRAMEWORKS, set()),

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import torch
 
-from srl.run.build import cpu_has_native_bf16, resolve_precision
+from srl.machine import cpu_has_native_bf16
+from srl.run.build import resolve_precision
 
 
 def test_explicit_values_pass_through():
@@ -25,3 +26,20 @@ def test_auto_on_gpu_accelerator_without_cuda_is_the_cpu_choice():
         assert resolve_precision("auto", "gpu") in ("bf16-mixed", "32-true")
     else:
         assert resolve_precision("auto", "gpu") == resolve_precision("auto", "cpu")
+
+
+XEON = "processor\t: 0\nmodel name\t: Intel(R) Xeon(R) Platinum 8480+\nflags\t\t: fpu avx512f amx_bf16 amx_tile\n"
+EPYC = "processor\t: 0\nmodel name\t: AMD EPYC\nflags\t\t: fpu sse avx2\n"
+
+
+def test_machine_facts_from_cpuinfo():
+    from srl.machine import cpu_model, describe, machine
+
+    assert cpu_model(XEON) == "Intel(R) Xeon(R) Platinum 8480+" and cpu_has_native_bf16(XEON)
+    assert cpu_model(EPYC) == "AMD EPYC" and not cpu_has_native_bf16(EPYC)
+    assert cpu_model("") and not cpu_has_native_bf16("")  # no /proc/cpuinfo: platform's name or "unknown"
+    m = machine(EPYC)
+    assert m["cpu"] == "AMD EPYC" and m["bf16_native"] is False and m["cores"] >= 1
+    assert describe({"cpu": "AMD EPYC", "cores": 2, "bf16_native": False}) == "AMD EPYC, 2 cores, no native bf16"
+    assert describe({"cpu": "X", "bf16_native": True}) == "X, native bf16"
+    assert describe(None) == describe({}) == "unknown machine"

@@ -46,6 +46,7 @@ def test_a_run_evaluates_it(synthetic_dir, tmp_path):
     metrics = run(compose_train(["experiment=cols/pretrained_pca", f"dataset.dir={synthetic_dir}", "state_dim=2",
                                  "debug=fast", "callbacks.viewer=false"], tmp_path))
     assert metrics["status"] == "ok" and metrics["config"]["evaluated"] == "none"
+    assert metrics["config"]["precision"] is None and metrics["config"]["machine"]["cores"] >= 1  # nothing trained
     rep = metrics["config"]["representation"]
     assert rep["method"] == "pretrained_pca" and rep["features"] == 1280 and len(rep["explained_variance"]) == 2
     assert metrics["val"]["knn_mse_ratio"] > 0

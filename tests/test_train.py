@@ -133,6 +133,11 @@ def test_last_checkpoint_is_the_last_epoch_even_when_the_best_is_earlier(synthet
     # the end-of-run metrics use the final weights by default (no ground truth in the choice) ...
     m = json.loads((out / "metrics.json").read_text())
     assert m["config"]["evaluated"] == "last"
+    # ... and say where they came from: the precision Lightning trained in (auto resolved) and the machine
+    from srl.machine import machine
+    from srl.run.build import resolve_precision
+
+    assert m["config"]["precision"] == str(resolve_precision("auto", "cpu")) and m["config"]["machine"] == machine()
     # ... and callbacks.evaluate=best evaluates the monitored best instead: here a different model (epoch 0)
     out_best = tmp_path / "run_best"
     run(compose_train([*base, "callbacks.evaluate=best"], out_best))

@@ -20,6 +20,7 @@ from sim.dataset_reader import read_meta
 from sim.scenes import stale_reason
 from srl.backbones import parse_pretrained
 from srl.data.datamodule import SRLDataModule
+from srl.machine import cpu_has_native_bf16
 from srl.methods import METHODS
 from srl.methods.fixed import FixedRepresentation
 from srl.priors import PriorSettings
@@ -68,15 +69,6 @@ def ensure_dataset(cfg) -> Path:
                              seed=int(cfg.dataset.seed), workers=1 if in_worker else 2, name=cfg.dataset.name,
                              progress=not in_worker, overwrite=bool(stale), preview=True)
     return path
-
-
-def cpu_has_native_bf16() -> bool:
-    """Whether this CPU computes bf16 in hardware (AMX or AVX512-BF16: /proc/cpuinfo flags; False elsewhere)."""
-    try:
-        flags = Path("/proc/cpuinfo").read_text()
-    except OSError:
-        return False
-    return "amx_bf16" in flags or "avx512_bf16" in flags
 
 
 def resolve_precision(precision, accelerator: str = "auto") -> str:

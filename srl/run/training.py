@@ -18,6 +18,7 @@ from omegaconf import DictConfig, OmegaConf
 from sim.format import data_identity, jsonable
 from srl.errors import CheckpointError, check_checkpoint
 from srl.files import write_failure, write_json
+from srl.machine import machine
 from srl.methods import METHODS
 from srl.report.evaluation import evaluate_module
 from srl.run.build import (
@@ -65,7 +66,7 @@ def run(cfg: DictConfig) -> dict:
         loggers = build_loggers(cfg, run_dir, resumed)
         best = None
         module = build_module(cfg, dm, settings)
-        epochs = int(cfg.epochs)
+        epochs, precision = int(cfg.epochs), None
         if spec.trains:
             tcfg = OmegaConf.to_container(cfg.trainer, resolve=True)
             tcfg = {k: v for k, v in tcfg.items() if v is not None}
@@ -78,8 +79,9 @@ def run(cfg: DictConfig) -> dict:
                     print(f"[srl-train] {method}: {epochs} epochs instead of {tcfg.get('max_epochs')}, to train at "
                           f"least method.min_steps={min_steps} steps ({steps} steps an epoch)")
                 tcfg["max_epochs"] = epochs
+            precision = resolve_precision(cfg.precision, tcfg.get("accelerator", "auto"))
             trainer = L.Trainer(default_root_dir=str(run_dir), logger=loggers, callbacks=build_callbacks(cfg, run_dir),
-                                precision=resolve_precision(cfg.precision, tcfg.get("accelerator", "auto")),
+                                precision=precision,
                                 plugins=[AtomicCheckpointIO()], **tcfg)  # checkpoints written, then renamed
             trainer.fit(module, datamodule=dm, ckpt_path=str(ckpt) if ckpt else None)
             if trainer.global_rank != 0:  # DDP: rank 0 alone evaluates and writes metrics.json, states.npz, plots
@@ -97,7 +99,8 @@ def run(cfg: DictConfig) -> dict:
                    "min_steps": cfg.method.get("min_steps"),
                    "batch_size": int(cfg.batch_size), "lr": float(cfg.lr), "best_checkpoint": best,
                    "evaluated": cfg.callbacks.evaluate if spec.trains else "none",
-                   "sweep_name": cfg.sweep_name,
+                   "sweep_name": cfg.sweep_name, "precision": None if precision is None else str(precision),
+                   "machine": machine(),  # trained numbers and times differ between machines
                    "representation": module.describe() if hasattr(module, "describe") else None,  # pixels, pca
                    "reference": None if dm.reference is None else
                    {"name": dm.reference.name, "point": dm.reference.point.tolist(),
