@@ -41,9 +41,12 @@ estimate for a part with none done yet), their sum, and where the done jobs' tim
 
 **Pieces.** ``parts=`` runs only the named parts (``table1`` ... ``table4``, ``rl``) this time; the plan, the estimate
 and ``status`` stay the whole benchmark's. Every run of the command (complete, stopped or a ``parts=`` piece) adds an
-entry to ``benchmark.json``'s ``pieces`` (start, end, wall seconds, parts run, exit status, host): the benchmark's
-measured wall time is their sum, which ``status`` prints. A piece that ran on another machine (a new machine starts
-bare) is a part of its own: a part's wall time is its piece's.
+entry to ``benchmark.json``'s ``pieces`` (start, end, wall seconds, parts run, exit status, host, machine: CPU,
+cores, native bf16): the benchmark's measured wall time is their sum, which ``status`` prints. While it runs, the
+piece is also ``<sweep dir>/piece.json``, rewritten every minute (``sweeps.wallclock``): a run killed without a
+word (kill -9, the end of a session) is counted by the next run of the command to its last beat, ``"rc":
+"killed"``. A piece that ran on another machine (a new machine starts bare) is a part of its own: a part's wall time
+is its piece's.
 
 **The merge** (the committed CSVs are not touched): each new column's rows go to ``<sweep dir>/table<N>-<profile>-
 <column>.csv`` (long format; RL: ``rl-table2-<column>.csv``), and ``<sweep dir>/leaderboard/`` gets copies of the
@@ -62,15 +65,14 @@ import json
 import math
 import shlex
 import shutil
-import socket
 import statistics
-import time
 from datetime import datetime
 from pathlib import Path
 
 import yaml
 
 from srl.files import write_json, write_text
+from srl.machine import describe
 from sweeps.committed import rl_sources
 from sweeps.common import (
     ROOT,
@@ -91,6 +93,7 @@ from sweeps.rows import pieces as csv_pieces
 from sweeps.status import column_times, costs_text, fmt_duration, job_costs, parallelism, sweep_jobs
 from sweeps.status import estimate as status_estimate
 from sweeps.status import status_lines as part_status
+from sweeps.wallclock import PIECE, PieceClock, adopt, live_line
 
 PART_OPTIONS = ("profile", "jobs", "threads", "launcher", "runner", "data_root", "rerun")
 OPTIONS = (*PART_OPTIONS, "columns", "seeds", "rl", "sweep_dir", "dry_run", "publish", "results", "parts")
@@ -391,8 +394,15 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
         manifest.update(kind="benchmark", name=d["name"], definition=d["path"], command=cmd, **p,
                         planned_s=sum(x["estimate_s"] or 0.0 for x in p["parts"]))
         manifest.setdefault("started", datetime.now().isoformat(timespec="seconds"))
+        killed = adopt(root / PIECE, manifest.get("pieces") or [])
+        if killed:  # a run that could not record itself (kill -9, its machine gone): counted to its last beat
+            manifest.setdefault("pieces", []).append(killed)
+            print(f"[benchmark] a run of {killed['started']} was killed: {fmt_duration(killed['wall_s'])} "
+                  f"({'+'.join(killed['parts']) or 'no part'}) to its last beat ({killed['ended']}), counted as a "
+                  "piece", flush=True)
         write_json(manifest_path, manifest)
-        worst, t0, began, ran, status = 0, time.time(), datetime.now().isoformat(timespec="seconds"), [], 2
+        worst, ran, status = 0, [], 2
+        clock = PieceClock(root / PIECE, ran).start()  # this run's wall time on disk while it runs
         try:  # status: the exit status (2 until known: a refusal raised on the way is the user's)
             for part in p["parts"]:
                 if part["name"] not in run:
@@ -423,10 +433,9 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
             print(f"[benchmark] the leaderboard with the new rows: {board / 'leaderboard.md'}", flush=True)
             return worst
         finally:  # this run's wall time: the benchmark's measured total is the sum of its pieces
-            manifest.setdefault("pieces", []).append({
-                "started": began, "ended": datetime.now().isoformat(timespec="seconds"),
-                "wall_s": round(time.time() - t0, 1), "parts": ran, "rc": status, "host": socket.gethostname()})
+            manifest.setdefault("pieces", []).append(clock.stop(status))
             write_json(manifest_path, manifest)
+            clock.remove()
 
 
 # ------------------------------------------------------------------------------------------ merging
@@ -625,8 +634,12 @@ def status_lines(root: Path) -> list[str]:
                      f"in {parts} part(s); costliest: {costs_text(spent, job_s, top=5)}")
     pieces = manifest.get("pieces") or []
     if pieces:
-        hosts = sorted({x.get("host", "?") for x in pieces})
-        each = ", ".join(f"{fmt_duration(x['wall_s'])}: {'+'.join(x['parts']) or 'no part'}" for x in pieces)
+        where = sorted({describe(x["machine"]) if x.get("machine") else f"host {x.get('host', '?')}" for x in pieces})
+        each = ", ".join(f"{fmt_duration(x['wall_s'])}: {'+'.join(x['parts']) or 'no part'}"
+                         + (" (killed)" if x.get("rc") == "killed" else "") for x in pieces)
         lines.append(f"[status] benchmark measured so far: {fmt_duration(sum(x['wall_s'] for x in pieces))} over "
-                     f"{len(pieces)} run(s) of the command ({each}; host {', '.join(hosts)})")
+                     f"{len(pieces)} run(s) of the command ({each}; {'; '.join(where)})")
+    live = live_line(Path(root) / PIECE)
+    if live:
+        lines.append(live)
     return lines

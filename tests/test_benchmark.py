@@ -315,3 +315,67 @@ def test_reproduce_page_of_a_benchmark_folder(tmp_path):
     assert main([str(root)]) == 0 and (root / "reproduce.md").read_text() == page
     assert main([str(root), "--out", str(tmp_path / "copy.md")]) == 0 and (tmp_path / "copy.md").read_text() == page
     assert main([str(tmp_path)]) == 2
+
+
+def test_a_killed_run_keeps_its_wall_time_to_its_last_beat(tmp_path):
+    """A process that writes its piece every 0.2 s is killed (SIGKILL: no finally runs); its file says what it ran
+    to its last beat, status calls it killed once the beats stop, and adopting it counts it once."""
+    import signal
+    import time
+
+    from sweeps.wallclock import adopt, live_line, read
+
+    path = tmp_path / "piece.json"
+    code = ("import sys, time; from sweeps.wallclock import PieceClock; parts = []; "
+            f"c = PieceClock({str(path)!r}, parts, every=0.2).start(); parts.append('table4'); time.sleep(60)")
+    proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT)
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline and (read(path) or {}).get("wall_s", 0) < 1.0:
+            time.sleep(0.1)
+        live = read(path)
+        assert live is not None and live["wall_s"] >= 1.0 and live["parts"] == ["table4"], live
+        assert live_line(path).startswith("[status] this run of the command: "), live_line(path)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    last = read(path)
+    assert last["rc"] is None and last["ended"] is None  # it never stopped itself
+    line = live_line(path, now=last["beat"] + 1.0)
+    assert line.startswith("[status] a run that was killed (no beat since ") and "(table4)" in line, line
+    piece = adopt(path, known=[])
+    assert piece["rc"] == "killed" and piece["wall_s"] == last["wall_s"] and piece["ended"] and "beat" not in piece
+    assert adopt(path, known=[piece]) is None  # recorded already: not counted twice
+
+
+def test_a_piece_that_stops_itself_records_its_exit_status(tmp_path):
+    from sweeps.wallclock import PieceClock, read
+
+    parts = []
+    clock = PieceClock(tmp_path / "piece.json", parts, every=30).start()
+    parts.append("table1")
+    assert read(tmp_path / "piece.json")["parts"] == []  # written at the start, before any part
+    record = clock.stop(0)
+    assert record["rc"] == 0 and record["parts"] == ["table1"] and record["ended"] and "beat" not in record
+    assert record["machine"]["cores"] >= 1 and record["wall_s"] >= 0
+    clock.beat()  # stopped: no beat overwrites the final record
+    assert read(tmp_path / "piece.json")["parts"] == []
+    clock.remove()
+    assert not (tmp_path / "piece.json").exists()
+
+
+def test_status_names_the_machines_of_the_pieces_and_the_run_in_progress(tmp_path):
+    import time
+
+    from sweeps.benchmark import status_lines
+
+    epyc = {"cpu": "AMD EPYC", "cores": 2, "bf16_native": False}
+    (tmp_path / "benchmark.json").write_text(json.dumps({"name": "b", "columns": "all", "profile": "cpu", "parts": [],
+        "pieces": [{"wall_s": 2728.3, "parts": ["table1"], "rc": 0, "host": "vm"},  # recorded before machine was
+                   {"wall_s": 3600.0, "parts": ["table4"], "rc": "killed", "host": "vm", "machine": epyc}]}))
+    (tmp_path / "piece.json").write_text(json.dumps({"id": "x", "started": "2026-12-24T09:00:00", "wall_s": 120.0,
+                                                     "parts": ["table4"], "beat": time.time(), "every_s": 60}))
+    lines = status_lines(tmp_path)
+    assert lines[-2] == ("[status] benchmark measured so far: 1.8 h over 2 run(s) of the command (45 min: table1, "
+                         "60 min: table4 (killed); AMD EPYC, 2 cores, no native bf16; host vm)"), lines[-2]
+    assert lines[-1] == ("[status] this run of the command: 2 min so far (table4; since 2026-12-24T09:00:00)"), lines[-1]
