@@ -378,4 +378,4 @@ def test_status_names_the_machines_of_the_pieces_and_the_run_in_progress(tmp_pat
     lines = status_lines(tmp_path)
     assert lines[-2] == ("[status] benchmark measured so far: 1.8 h over 2 run(s) of the command (45 min: table1, "
                          "60 min: table4 (killed); AMD EPYC, 2 cores, no native bf16; host vm)"), lines[-2]
-    assert lines[-1] == ("[status] this run of the command: 2 min so far (table4; since 2026-12-24T09:00:00)"), lines[-1]
+    assert lines[-1] == "[status] this run of the command: 2 min so far (table4; since 2026-12-24T09:00:00)", lines[-1]
