@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 from srl.files import write_text
+from srl.machine import describe
 from sweeps.folders import CollectError
 from sweeps.leaderboard import cell_text
 from sweeps.rows import JOB_SPLIT, WALL_TIME, load, pieces, rl_files
@@ -84,6 +85,30 @@ def part_rows(part: dict, results: Path, profile: str) -> list[dict] | None:
     return out
 
 
+def precisions(folder: Path) -> str | None:
+    """What the part's trained jobs trained in (``config.precision`` of their ``metrics.json``), counted: "32-true
+    (40 jobs), not recorded (12)"; None where no job folder says."""
+    seen: dict[str, int] = {}
+    for path in sorted(Path(folder).glob("*/metrics.json")):
+        try:
+            config = json.loads(path.read_text()).get("config") or {}
+        except (OSError, ValueError):
+            continue
+        if config.get("evaluated") == "none":  # nothing trained: the floor, pixels, PCA
+            continue
+        key = config.get("precision") or "not recorded"
+        seen[key] = seen.get(key, 0) + 1
+    return ", ".join(f"`{k}` ({n} job{'s' if n != 1 else ''})" if k != "not recorded" else
+                     f"not recorded ({n}: run before jobs wrote it)" for k, n in sorted(seen.items())) or None
+
+
+def machines(manifest: dict) -> str:
+    """The machines the benchmark's pieces ran on (``benchmark.json``'s ``pieces``), in words."""
+    where = sorted({describe(x["machine"]) if x.get("machine") else f"host {x.get('host', '?')}, machine not recorded"
+                    for x in manifest.get("pieces") or []})
+    return "; ".join(where) or "no piece recorded yet"
+
+
 def report(root: Path, manifest: dict | None = None) -> tuple[str, str]:
     """(the page: a table per part with results; its one-line summary over all of them). ``manifest``: the folder's
     ``benchmark.json``, read when not given."""
@@ -96,6 +121,9 @@ def report(root: Path, manifest: dict | None = None) -> tuple[str, str]:
             body += [f"## {part['name']}", "", "No results yet (the part's results file is written when it ends).", ""]
             continue
         body += [f"## {part['name']} ({METRICS[part['kind']][2]})", ""]
+        trained = precisions(Path(part["dir"])) if part["kind"] == "table" else None
+        if trained:
+            body += [f"Trained in: {trained}.", ""]
         spent = sorted(((r["column"], len(r["wall"]), sum(r["wall"])) for r in rows if r["wall"]),
                        key=lambda x: (-x[2], x[0]))
         if spent:
@@ -118,7 +146,9 @@ def report(root: Path, manifest: dict | None = None) -> tuple[str, str]:
             "committed; *identical*: every "
             f"seed equal (relative {SAME_TOL:g}); *within the committed spread*: the means differ by at most one "
             "committed std. The last column: the rerun's mean wall time of a job of the column (two at a time on "
-            "the machine that ran it).", "", f"**{said}.**", ""]
+            "the machine that ran it).", "",
+            f"Rerun on: {machines(manifest)}. The committed rows do not record theirs "
+            "(docs/results/benchmark-cpu.md, the machines).", "", f"**{said}.**", ""]
     return "\n".join(head + body).rstrip() + "\n", said
 
 

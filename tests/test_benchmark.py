@@ -299,9 +299,18 @@ def test_reproduce_page_of_a_benchmark_folder(tmp_path):
     manifest = {"profile": "cpu", "results": str(results), "parts": [
         {"name": "table1", "kind": "table", "table": 1, "dir": str(root / "table1"), "floor": "gt",
          "new": ["gt", "ae", "vae", "toy"]},
-        {"name": "table2", "kind": "table", "table": 2, "dir": str(root / "table2"), "floor": "gt", "new": ["gt"]}]}
+        {"name": "table2", "kind": "table", "table": 2, "dir": str(root / "table2"), "floor": "gt", "new": ["gt"]}],
+        "pieces": [{"wall_s": 9.0, "parts": ["table1"], "host": "vm"}, {"wall_s": 9.0, "parts": ["table1"], "machine":
+                                                                         {"cpu": "AMD EPYC", "cores": 2,
+                                                                          "bf16_native": False}}]}
     (root / "benchmark.json").write_text(json.dumps(manifest))
+    for name, config in [("0_gt_s0", {"evaluated": "none", "precision": None}), ("1_ae_s0", {"precision": "32-true"}),
+                         ("2_ae_s1", {"precision": "32-true"}), ("3_ae_s2", {})]:  # the last: before precision was kept
+        (root / "table1" / name).mkdir()
+        (root / "table1" / name / "metrics.json").write_text(json.dumps({"status": "ok", "config": config}))
     page, said = report(root)
+    assert "Rerun on: AMD EPYC, 2 cores, no native bf16; host vm, machine not recorded." in page
+    assert "Trained in: `32-true` (2 jobs), not recorded (1: run before jobs wrote it)." in page  # the floor: none
     assert said == ("2 of 3 compared columns reproduce (identical or within the committed spread); 1 do not; 1 cannot "
                     "be compared")
     assert "| `gt` | 1.00 ± 0.00 (3) | 1.00 ± 0.00 (3) | identical | – |" in page
