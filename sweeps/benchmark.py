@@ -72,7 +72,6 @@ from pathlib import Path
 import yaml
 
 from srl.files import write_json, write_text
-from srl.machine import describe
 from sweeps.committed import rl_sources
 from sweeps.common import (
     ROOT,
@@ -94,6 +93,7 @@ from sweeps.status import column_times, costs_text, fmt_duration, job_costs, par
 from sweeps.status import estimate as status_estimate
 from sweeps.status import status_lines as part_status
 from sweeps.wallclock import PIECE, PieceClock, adopt, live_line
+from sweeps.wallclock import machines as piece_machines
 
 PART_OPTIONS = ("profile", "jobs", "threads", "launcher", "runner", "data_root", "rerun")
 OPTIONS = (*PART_OPTIONS, "columns", "seeds", "rl", "sweep_dir", "dry_run", "publish", "results", "parts")
@@ -634,7 +634,7 @@ def status_lines(root: Path) -> list[str]:
                      f"in {parts} part(s); costliest: {costs_text(spent, job_s, top=5)}")
     pieces = manifest.get("pieces") or []
     if pieces:
-        where = sorted({describe(x["machine"]) if x.get("machine") else f"host {x.get('host', '?')}" for x in pieces})
+        where = piece_machines(pieces)
         each = ", ".join(f"{fmt_duration(x['wall_s'])}: {'+'.join(x['parts']) or 'no part'}"
                          + (" (killed)" if x.get("rc") == "killed" else "") for x in pieces)
         lines.append(f"[status] benchmark measured so far: {fmt_duration(sum(x['wall_s'] for x in pieces))} over "

@@ -21,11 +21,11 @@ import sys
 from pathlib import Path
 
 from srl.files import write_text
-from srl.machine import describe
 from sweeps.folders import CollectError
 from sweeps.leaderboard import cell_text
 from sweeps.rows import JOB_SPLIT, WALL_TIME, load, pieces, rl_files
 from sweeps.status import costs_text
+from sweeps.wallclock import machines as piece_machines
 
 METRICS = {"table": ("val", "knn_mse_ratio", "val KNN-MSE ÷ floor"), "rl": ("eval", "success_rate", "success rate")}
 SAME_TOL = 1e-6
@@ -104,9 +104,7 @@ def precisions(folder: Path) -> str | None:
 
 def machines(manifest: dict) -> str:
     """The machines the benchmark's pieces ran on (``benchmark.json``'s ``pieces``), in words."""
-    where = sorted({describe(x["machine"]) if x.get("machine") else f"host {x.get('host', '?')}, machine not recorded"
-                    for x in manifest.get("pieces") or []})
-    return "; ".join(where) or "no piece recorded yet"
+    return "; ".join(piece_machines(manifest.get("pieces") or [], ", machine not recorded")) or "no piece recorded yet"
 
 
 def report(root: Path, manifest: dict | None = None) -> tuple[str, str]:

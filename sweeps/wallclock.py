@@ -21,7 +21,7 @@ from datetime import datetime
 from pathlib import Path
 
 from srl.files import write_json
-from srl.machine import machine
+from srl.machine import describe, machine
 from sweeps.status import fmt_duration
 
 PIECE = "piece.json"
@@ -94,8 +94,8 @@ def read(path: str | os.PathLike) -> dict | None:
 
 def adopt(path: str | os.PathLike, known: list[dict]) -> dict | None:
     """The record of a piece that was killed (its file left at ``path``): ended at its last beat, ``"rc": "killed"``;
-    None where there is no such file or ``known`` (the pieces recorded already) has its id. The file is removed
-    once the caller has recorded it (:func:`forget`)."""
+    None where there is no such file or ``known`` (the pieces recorded already) has its id; the next run's own
+    record overwrites the file."""
     record = read(path)
     if record is None or record.get("id") in {p.get("id") for p in known}:
         return None
@@ -104,8 +104,11 @@ def adopt(path: str | os.PathLike, known: list[dict]) -> dict | None:
     return record
 
 
-def forget(path: str | os.PathLike) -> None:
-    Path(path).unlink(missing_ok=True)
+def machines(pieces: list[dict], unrecorded: str = "") -> list[str]:
+    """The machines ``pieces`` ran on, in words, sorted; a piece recorded before machines were: its host name and
+    ``unrecorded``."""
+    return sorted({describe(x["machine"]) if x.get("machine") else f"host {x.get('host', '?')}{unrecorded}"
+                   for x in pieces})
 
 
 def live_line(path: str | os.PathLike, now: float | None = None) -> str | None:
