@@ -111,14 +111,19 @@ def select(d: dict, opts: dict) -> tuple[list[int], list[dict]]:
 
 def split_options(argv: list[str], options: tuple[str, ...]) -> tuple[dict, list[str]]:
     """``key=value`` arguments whose key is one of ``options`` (a dict), and the rest, in order (Hydra overrides for
-    the jobs)."""
+    the jobs). A word that is neither (no ``=``, not Hydra's ``~key``) is refused in one line: Hydra would refuse it
+    only in the first job, after the sweep had started (``benchmark status`` for ``status sweep_dir=DIR``)."""
     opts, extra = {}, []
     for a in argv:
         key, sep, value = a.partition("=")
         if sep and key in options:
             opts[key] = value
-        else:
+        elif sep or a.startswith("~"):
             extra.append(a)
+        else:
+            hint = " (the state of a sweep: python -m sweeps.run status sweep_dir=DIR)" if a == "status" else ""
+            raise SweepError(f"{a!r}: not key=value (an option: {', '.join(options)}; else a Hydra override for "
+                             f"the jobs){hint}")
     return opts, extra
 
 
@@ -139,9 +144,21 @@ class Stopped(Exception):
         self.signum = signum
 
 
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+AGAIN = "a second signal is ignored while they stop; kill -9 forces"
+
+
 def raise_stopped(signum, _frame):
-    """Signal handler: turn SIGTERM / SIGINT into :class:`Stopped`."""
+    """Signal handler: turn SIGTERM / SIGINT into :class:`Stopped`, once: the signals that follow are ignored (a
+    second Ctrl-C, a supervisor's repeated SIGTERM), so the sweep's stopping code (end the jobs, record them) is
+    not itself cut short; the sweep restores its handlers when it returns."""
+    for s in STOP_SIGNALS:  # a no-op handler, not SIG_IGN: a child started meanwhile must not inherit "ignored"
+        signal.signal(s, _ignore)
     raise Stopped(signum)
+
+
+def _ignore(_signum, _frame) -> None:
+    """The handler after the first stop signal: nothing (the stop under way goes on)."""
 
 
 def user_errors(*kinds: type[Exception]):

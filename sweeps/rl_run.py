@@ -35,8 +35,8 @@ environments' states and the random generators' states, so a resumed run would n
 uninterrupted one (and a job is minutes long). A done job whose overrides changed stops the sweep (one line,
 exit 2) unless ``rerun=changed`` (rerun those) or ``rerun=all``. SIGTERM or SIGINT ends every running srl-rl job
 (and stage 1's sweep, which stops its own jobs) within seconds; their folders record ``"status":
-"interrupted"``; the exit status is 128 + the signal's number. ``python -m sweeps.run status sweep_dir=DIR``
-shows each job's state.
+"interrupted"``; the exit status is 128 + the signal's number; a second signal while they stop is ignored (kill -9
+forces). ``python -m sweeps.run status sweep_dir=DIR`` shows each job's state.
 Then ``sweeps.collect_rl`` writes ``rl-results.csv`` / ``rl-results.md`` and ``sweeps.rl_figures``
 ``rl-learning_curves.png``. Progress lines start with ``[rl-sweep]``. Exit status 1 when any expected job is
 missing or failed (stage 1 included), 2 for the user's mistakes (one line).
@@ -59,7 +59,18 @@ from pathlib import Path
 import yaml
 
 from srl.files import write_json
-from sweeps.common import CONF, ROOT, Stopped, SweepError, raise_stopped, rerun_option, select, split_options
+from sweeps.common import (
+    AGAIN,
+    CONF,
+    ROOT,
+    STOP_SIGNALS,
+    Stopped,
+    SweepError,
+    raise_stopped,
+    rerun_option,
+    select,
+    split_options,
+)
 from sweeps.folders import PID_FILE, find_jobs, group_alive, write_pid_file
 from sweeps.lock import SweepLock
 from sweeps.status import eta_line
@@ -326,13 +337,13 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
             col = next(c for c in columns if c["column"] == j["column"])
             j["overrides"] = job_overrides(d, col, j["seed"], total, None, extra)
         check_rerun([j for j in by_seed if not j["train"]], rerun)
-        handlers = {s: signal.signal(s, raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
+        handlers = {s: signal.signal(s, raise_stopped) for s in STOP_SIGNALS}
         _stopping.clear()
         try:
             return _run_stages(d, opts, columns, seeds, total, extra, train, reps, runs, stage1, manifest, write,
                                expected, by_seed, rerun, sweep_dir, t0)
         except Stopped as e:
-            say(f"{e}: stopping every job (their folders record it; run the same command again to rerun them)")
+            say(f"{e}: stopping every job (their folders record it; run the same command again to rerun them; {AGAIN})")
             _stop_children()
             manifest.update(finished=datetime.now().isoformat(timespec="seconds"), stopped=str(e),
                             wall_time_s=round(time.time() - t0, 1))

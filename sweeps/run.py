@@ -40,7 +40,8 @@ Order of work: generate the dataset when missing (``srl-generate``, in this proc
 
 SIGTERM or SIGINT (Ctrl-C) stops every job of the sweep within seconds (each keeps its last checkpoint, and
 records ``"status": "interrupted"``; with launcher=slurm or local its submitted jobs are cancelled through
-submitit); the exit status is then 128 + the signal's number. Run the same command again to resume.
+submitit); the exit status is then 128 + the signal's number. A second signal while the jobs stop is ignored
+(the stop is not cut short; kill -9 forces). Run the same command again to resume.
 """
 
 from __future__ import annotations
@@ -61,8 +62,10 @@ import yaml
 
 from srl.files import write_json
 from sweeps.common import (
+    AGAIN,
     CONF,
     ROOT,
+    STOP_SIGNALS,
     Stopped,
     SweepError,
     column_file,
@@ -71,6 +74,7 @@ from sweeps.common import (
     raise_stopped,
     rerun_option,
     select,
+    split_options,
 )
 from sweeps.folders import (
     PID_FILE,
@@ -114,18 +118,12 @@ def load_definition(name: str, overrides: list[str] | tuple[str, ...] = ()) -> d
     return d
 
 
-def parse_argv(argv: list[str]) -> tuple[str, dict, list[str]]:
+def definition_name(argv: list[str]) -> str:
+    """The sweep's name (``argv[0]``); the usage and exit status 2 without one (0 for -h / --help)."""
     if not argv or "=" in argv[0] or argv[0] in ("-h", "--help"):
         print(__doc__)
         raise SystemExit(0 if argv and argv[0] in ("-h", "--help") else 2)
-    opts, extra = {}, []
-    for a in argv[1:]:
-        key, sep, value = a.partition("=")
-        if sep and key in OPTIONS:
-            opts[key] = value
-        else:
-            extra.append(a)
-    return argv[0], opts, extra
+    return argv[0]
 
 
 def compose_job_config(overrides: list[str]):
@@ -478,7 +476,7 @@ def sweep(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv and argv[0] == "status":
         return status(argv[1:])
-    name, opts, extra = parse_argv(argv)
+    name = definition_name(argv)
     kind = (yaml.safe_load(definition_path(name).read_text()) or {}).get("kind")
     if kind == "rl":  # an RL table: sweeps.rl_run
         from sweeps.rl_run import (
@@ -504,6 +502,7 @@ def sweep(argv: list[str] | None = None) -> int:
         )
 
         return benchmark_sweep(definition_path(name), argv[1:])
+    opts, extra = split_options(argv[1:], OPTIONS)  # a table sweep's (each other kind splits its own)
     d = load_definition(name, extra)
     profile = opts.get("profile", "cpu")
     if profile not in d["profiles"]:
@@ -621,7 +620,7 @@ def sweep(argv: list[str] | None = None) -> int:
 
         t0 = time.time()
         proc = None
-        handlers = {s: signal.signal(s, raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
+        handlers = {s: signal.signal(s, raise_stopped) for s in STOP_SIGNALS}
         stop = threading.Event()
         monitor = None
         rc = None
@@ -661,7 +660,8 @@ def sweep(argv: list[str] | None = None) -> int:
                         log.write(line)
                     rc = proc.wait()
         except Stopped as e:
-            print(f"\n[sweep] {e}: stopping every job of the sweep (each keeps its last checkpoint)", flush=True)
+            print(f"\n[sweep] {e}: stopping every job of the sweep (each keeps its last checkpoint; {AGAIN})",
+                  flush=True)
             if proc is not None and proc.stdout is not None:  # keep draining the jobs' output while they stop
                 threading.Thread(target=lambda: [sys.stdout.write(x) for x in proc.stdout], daemon=True).start()
             took = stop_jobs(proc, sweep_dir, launcher=launcher, since=t0)

@@ -1,6 +1,7 @@
 """The faults a shared machine brings, each as the user meets it (issue 36): two sweeps into one folder (the lock),
-a dataset changed under a finished sweep (results name their data), and a full disk (atomic result files, one line).
-The kill -9 battery is ``bench/bench_faults.py``."""
+a dataset changed under a finished sweep (results name their data), and a full disk (atomic result files, one line);
+then two met while running the benchmark: a mistyped word (one line, before any work) and a second stop signal (the
+stop runs to its end). The kill -9 battery is ``bench/bench_faults.py``."""
 
 from __future__ import annotations
 
@@ -199,3 +200,45 @@ def test_srl_train_on_a_full_disk_is_one_line_and_leaves_no_partial_file(tmp_pat
     assert not list(run.rglob("*.ckpt"))  # no partial checkpoint
     record = json.loads((run / "metrics.json").read_text())  # the failure record, whole
     assert record["status"] == "failed" and "File too large" in record["error"]
+
+
+# ------------------------------------------------------------------------------------------ 4. what a user mistypes
+@pytest.mark.parametrize("args", [["benchmark", "status", "columns=all"], ["smoke", "status"],
+                                  ["smoke", "seed=0", "oops"]])
+def test_a_word_that_is_not_key_value_is_refused_before_any_work(args, tmp_path):
+    """``benchmark status ...`` (for ``status sweep_dir=DIR``) once started the benchmark and handed ``status`` to the
+    jobs as a Hydra override, which refused it only in the table-4 sweep, after the RL part had begun. A word that is
+    neither an option nor an override is now one line, before any folder is made."""
+    sweep = tmp_path / "sweep"
+    p = _sweep([*args, f"sweep_dir={sweep}"], timeout=60)
+    line = _one_error_line(p)
+    word = args[-1] if args[-1] == "oops" else "status"
+    assert f"'{word}': not key=value" in line, line
+    assert ("python -m sweeps.run status sweep_dir=DIR" in line) == (word == "status"), line
+    assert not sweep.exists()
+
+
+# ------------------------------------------------------------------------------------------ 5. a stop is not cut short
+def test_a_second_stop_signal_does_not_cut_the_stop_short():
+    """The handler sweeps install (``raise_stopped``) turns the first SIGTERM / SIGINT into ``Stopped`` and makes
+    the ones that follow do nothing, so the stopping code runs to its end (a second SIGTERM had cut an RL sweep's stop
+    short: no interruption records, a stale job.pid, exit 1). The handler left is a Python function, not SIG_IGN
+    (which a child started meanwhile would inherit); the sweep restores its own handlers when it returns."""
+    from sweeps.common import STOP_SIGNALS, Stopped, raise_stopped
+
+    before = {s: signal.signal(s, raise_stopped) for s in STOP_SIGNALS}
+    reached = []
+    try:
+        with pytest.raises(Stopped) as stopped:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1)  # the handler runs here
+        assert stopped.value.signum == signal.SIGTERM
+        for s in (signal.SIGTERM, signal.SIGINT):  # the stop under way: both land, nothing is raised
+            os.kill(os.getpid(), s)
+            time.sleep(0.05)
+        reached.append("the end of the stop")
+        assert all(callable(signal.getsignal(s)) and signal.getsignal(s) is not raise_stopped for s in STOP_SIGNALS)
+    finally:
+        for s, h in before.items():
+            signal.signal(s, h)
+    assert reached == ["the end of the stop"]

@@ -215,10 +215,11 @@ def _sessions(pids: set[int]) -> set[int]:
     return {procs[p][2] for p in pids if p in procs}
 
 
-def _stop_rl_sweep(args: list[str], sweep: Path, log: Path, ready) -> tuple[set[int], list[int]]:
-    """Start ``sweeps.run <args>`` in its own session, wait until ``ready(sweep)``, SIGTERM it; check it exits with
-    128 + 15 and that 3 s later nothing is left of the tree seen before the signal, of the sessions of that tree (the
-    sweep's own, each srl-rl job's, stage 1's multirun) or of any live ``job.pid``. Returns (tree, job.pid pids)."""
+def _stop_rl_sweep(args: list[str], sweep: Path, log: Path, ready, again: bool = False) -> tuple[set[int], list[int]]:
+    """Start ``sweeps.run <args>`` in its own session, wait until ``ready(sweep)``, SIGTERM it (``again``: a second
+    SIGTERM once it says it is stopping); check it exits with 128 + 15 and that 3 s later nothing is left of the tree
+    seen before the signal, of the sessions of that tree (the sweep's own, each srl-rl job's, stage 1's multirun) or
+    of any live ``job.pid``. Returns (tree, job.pid pids)."""
     env = dict(os.environ, OMP_NUM_THREADS="1", WANDB_MODE="offline", PYTHONWARNINGS="ignore")
     proc = subprocess.Popen([sys.executable, "-m", "sweeps.run", *args], cwd=ROOT, env=env, stdout=open(log, "w"),
                             stderr=subprocess.STDOUT, start_new_session=True)  # noqa: SIM115
@@ -231,6 +232,10 @@ def _stop_rl_sweep(args: list[str], sweep: Path, log: Path, ready) -> tuple[set[
     sessions = _sessions(tree) | {proc.pid}
     assert set(pids) <= tree, (pids, tree)
     os.kill(proc.pid, signal.SIGTERM)
+    if again:  # a second SIGTERM while the jobs stop (a supervisor's, a second Ctrl-C): the stop goes on to its end
+        while "stopping every job" not in log.read_text() and proc.poll() is None:
+            time.sleep(0.02)
+        os.kill(proc.pid, signal.SIGTERM)
     assert proc.wait(timeout=60) == 128 + signal.SIGTERM, log.read_text()[-3000:]
     time.sleep(3)
     left = {p: v for p, v in _procs().items() if p in tree or p in pids or v[2] in sessions}
@@ -254,7 +259,8 @@ def _two_jobs(tmp_path: Path) -> Path:
 def test_sigterm_ends_every_process_of_an_rl_sweep(moment, tmp_path):
     """SIGTERM while its two srl-rl jobs (each in its own session) start (``starting``: their job.pid written, the
     interpreters importing) or train (``training``: PPO's first rollouts logged, the SubprocVecEnv workers up;
-    about a minute on 2 cores, slow): every process of the sweep is gone 3 s after it exits, and each job's folder
+    about a minute on 2 cores, slow; a second SIGTERM while they stop, as a benchmark forwarding a second one gave
+    once: it had cut the stop short): every process of the sweep is gone 3 s after it exits, and each job's folder
     records the interruption."""
     sweep = tmp_path / "sweep"
     jobs = [sweep / "0_ground_truth_s0", sweep / "1_random_s0"]
@@ -265,7 +271,7 @@ def test_sigterm_ends_every_process_of_an_rl_sweep(moment, tmp_path):
         def ready(_):
             return all((d / "logs" / "progress.csv").is_file() and (d / "job.pid").is_file() for d in jobs)
     tree, pids = _stop_rl_sweep([str(_two_jobs(tmp_path)), "jobs=2", f"sweep_dir={sweep}"], sweep,
-                                tmp_path / "sweep.log", ready)
+                                tmp_path / "sweep.log", ready, again=moment == "training")
     assert len(pids) == 2
     if moment == "training":
         assert len(tree) > 2 + 2 * 2  # the jobs, their env workers (and multiprocessing's helpers)
