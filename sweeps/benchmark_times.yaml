@@ -53,6 +53,10 @@ columns:
      page: docs/results/benchmark-cpu.md}
   - {profile: cpu, table: 2, columns: [vae], job_s: [260, 260], text: "| vae_srlzoo, vae | 267 s, 260 s |",
      page: docs/results/benchmark-cpu.md}
+  - {profile: cpu, table: 3, columns: [autoencoder], job_s: [312, 312], text: "| autoencoder | 312 s |",
+     page: docs/results/benchmark-cpu.md}
+  - {profile: cpu, table: 3, columns: [vae], job_s: [295, 295], text: "| vae, vae_srlzoo | 295 s, 288 s |",
+     page: docs/results/benchmark-cpu.md}
 rl:
   - {profile: cpu, sweep_s: 7129, jobs: 15, parallel: 2, text: "stage 2 took 7 129 s (15 jobs)", page: docs/rl.md}
   - {profile: cpu, columns: [inverse, forward_inverse, reward_inverse, vae, split_ae_inverse_reward, priors5_inverse],
