@@ -5,10 +5,11 @@ error and the selection of seeds and columns. Imports nothing heavy (no torch, H
 from __future__ import annotations
 
 import functools
-import signal
 import subprocess
 import sys
 from pathlib import Path
+
+from sweeps.stopping import catch_stops, restore
 
 SWEEPS = Path(__file__).resolve().parent
 ROOT = SWEEPS.parent
@@ -136,31 +137,6 @@ def rerun_option(opts: dict) -> str:
     return value
 
 
-class Stopped(Exception):
-    """SIGTERM or SIGINT reached a sweep (``sweeps.run``, ``sweeps.rl_run``)."""
-
-    def __init__(self, signum: int):
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
-AGAIN = "a second signal is ignored while they stop; kill -9 forces"
-
-
-def raise_stopped(signum, _frame):
-    """Signal handler: turn SIGTERM / SIGINT into :class:`Stopped`, once: the signals that follow are ignored (a
-    second Ctrl-C, a supervisor's repeated SIGTERM), so the sweep's stopping code (end the jobs, record them) is
-    not itself cut short; the sweep restores its handlers when it returns."""
-    for s in STOP_SIGNALS:  # a no-op handler, not SIG_IGN: a child started meanwhile must not inherit "ignored"
-        signal.signal(s, _ignore)
-    raise Stopped(signum)
-
-
-def _ignore(_signum, _frame) -> None:
-    """The handler after the first stop signal: nothing (the stop under way goes on)."""
-
-
 def user_errors(*kinds: type[Exception]):
     """Decorate a sweep kind's entry point: a :class:`SweepError` (or one of ``kinds``) is the user's mistake, one
     line ``sweeps.run: error: ...`` on stderr and exit status 2, no traceback."""
@@ -188,17 +164,17 @@ def record_stop(manifest: dict, path: Path, rc: int, tag: str, where: str) -> in
 
 
 def run_part(module: str, args: list[str]) -> int:
-    """``python -m <module> <args>`` (one level of a ladder, one part of a benchmark) in a session of its own;
-    SIGTERM / SIGINT here go to it once (it stops its jobs and records them), and its exit status comes back."""
+    """``python -m <module> <args>`` (one level of a ladder, one part of a benchmark) in a session of its own; a
+    stop signal here (``sweeps.stopping``) goes on to it (the first one stops its jobs and records them; it ignores
+    the others), and its exit status comes back."""
     proc = subprocess.Popen([sys.executable, "-m", module, *args], start_new_session=True)
 
     def forward(signum, _frame):
         if proc.poll() is None:
             proc.send_signal(signum)
 
-    handlers = {s: signal.signal(s, forward) for s in (signal.SIGTERM, signal.SIGINT)}
+    handlers = catch_stops(forward)
     try:
         return proc.wait()
     finally:
-        for s, h in handlers.items():
-            signal.signal(s, h)
+        restore(handlers)

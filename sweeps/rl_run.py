@@ -33,7 +33,7 @@ Resume: running the same command again into the same ``sweep_dir`` keeps every j
 from step 0: stable-baselines3 can save the model and its step count, but not the rollout buffer, the
 environments' states and the random generators' states, so a resumed run would not give the numbers of an
 uninterrupted one (and a job is minutes long). A done job whose overrides changed stops the sweep (one line,
-exit 2) unless ``rerun=changed`` (rerun those) or ``rerun=all``. SIGTERM or SIGINT ends every running srl-rl job
+exit 2) unless ``rerun=changed`` (rerun those) or ``rerun=all``. SIGTERM, SIGINT or SIGHUP ends every running srl-rl job
 (and stage 1's sweep, which stops its own jobs) within seconds; their folders record ``"status":
 "interrupted"``; the exit status is 128 + the signal's number; a second signal while they stop is ignored (kill -9
 forces). ``python -m sweeps.run status sweep_dir=DIR`` shows each job's state.
@@ -59,21 +59,11 @@ from pathlib import Path
 import yaml
 
 from srl.files import write_json
-from sweeps.common import (
-    AGAIN,
-    CONF,
-    ROOT,
-    STOP_SIGNALS,
-    Stopped,
-    SweepError,
-    raise_stopped,
-    rerun_option,
-    select,
-    split_options,
-)
+from sweeps.common import CONF, ROOT, SweepError, rerun_option, select, split_options
 from sweeps.folders import PID_FILE, find_jobs, group_alive, write_pid_file
 from sweeps.lock import SweepLock
 from sweeps.status import eta_line
+from sweeps.stopping import AGAIN, Stopped, catch_stops, restore
 
 OPTIONS = ("seeds", "columns", "total_steps", "reuse", "profile", "jobs", "data_root", "sweep_dir", "rerun",
            "dry_run")
@@ -337,7 +327,7 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
             col = next(c for c in columns if c["column"] == j["column"])
             j["overrides"] = job_overrides(d, col, j["seed"], total, None, extra)
         check_rerun([j for j in by_seed if not j["train"]], rerun)
-        handlers = {s: signal.signal(s, raise_stopped) for s in STOP_SIGNALS}
+        handlers = catch_stops()
         _stopping.clear()
         try:
             return _run_stages(d, opts, columns, seeds, total, extra, train, reps, runs, stage1, manifest, write,
@@ -351,8 +341,7 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
             say(f"stopped by {e}; {eta_line(sweep_dir)}")
             return 128 + e.signum
         finally:
-            for s, h in handlers.items():
-                signal.signal(s, h)
+            restore(handlers)
 
 
 def _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage1, manifest, write, expected, by_seed,

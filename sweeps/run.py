@@ -38,10 +38,11 @@ Order of work: generate the dataset when missing (``srl-generate``, in this proc
 ``<sweep dir>/sweep.log``; ``[sweep]`` lines report progress), then ``sweeps.collect`` writes
 ``results.csv`` and ``results.md``. Exit status 1 when any expected job is missing or failed.
 
-SIGTERM or SIGINT (Ctrl-C) stops every job of the sweep within seconds (each keeps its last checkpoint, and
-records ``"status": "interrupted"``; with launcher=slurm or local its submitted jobs are cancelled through
-submitit); the exit status is then 128 + the signal's number. A second signal while the jobs stop is ignored
-(the stop is not cut short; kill -9 forces). Run the same command again to resume.
+SIGTERM, SIGINT (Ctrl-C) or SIGHUP (not under nohup) stops every job of the sweep within seconds (each keeps its
+last checkpoint, and records ``"status": "interrupted"``; with launcher=slurm or local its submitted jobs are
+cancelled through submitit); the exit status is then 128 + the signal's number. A second signal while the jobs
+stop is ignored (the stop is not cut short; kill -9 forces), and so is a reader of the output that is gone
+(``| head``: ``sweeps.stopping``). Run the same command again to resume.
 """
 
 from __future__ import annotations
@@ -62,16 +63,12 @@ import yaml
 
 from srl.files import write_json
 from sweeps.common import (
-    AGAIN,
     CONF,
     ROOT,
-    STOP_SIGNALS,
-    Stopped,
     SweepError,
     column_file,
     definition_path,
     int_option,
-    raise_stopped,
     rerun_option,
     select,
     split_options,
@@ -88,6 +85,7 @@ from sweeps.folders import (
 )
 from sweeps.lock import SweepLock
 from sweeps.status import eta_line, status_lines
+from sweeps.stopping import AGAIN, Stopped, catch_stops, lossy_output, restore
 
 OPTIONS = ("profile", "seeds", "columns", "jobs", "threads", "gpus", "launcher", "runner", "data_root", "sweep_dir",
            "rerun", "dry_run")
@@ -620,7 +618,7 @@ def sweep(argv: list[str] | None = None) -> int:
 
         t0 = time.time()
         proc = None
-        handlers = {s: signal.signal(s, raise_stopped) for s in STOP_SIGNALS}
+        handlers = catch_stops()
         stop = threading.Event()
         monitor = None
         rc = None
@@ -673,8 +671,7 @@ def sweep(argv: list[str] | None = None) -> int:
                   f"again to resume (python -m sweeps.run status sweep_dir={sweep_dir})", flush=True)
             return 128 + e.signum
         finally:
-            for s, h in handlers.items():
-                signal.signal(s, h)
+            restore(handlers)
         stop.set()
         if monitor is not None:
             monitor.join()
@@ -695,4 +692,5 @@ def sweep(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    lossy_output()  # the output is a courtesy: a reader gone (`| head`) does not cut a sweep or its stop short
     sys.exit(main())

@@ -23,6 +23,7 @@ from sweeps.collect import collect
 from sweeps.folders import CollectError
 from sweeps.lock import LOCK_FILE, SweepLock
 from sweeps.status import status_lines
+from sweeps.stopping import STOP_SIGNALS, LossyStream, Stopped, catch_stops, raise_stopped, restore
 
 ROOT = Path(__file__).resolve().parent.parent
 GT_ONLY = ["smoke", "columns=ground_truth"]  # the smoke sweep's ground-truth column: a real sweep in seconds
@@ -224,9 +225,7 @@ def test_a_second_stop_signal_does_not_cut_the_stop_short():
     the ones that follow do nothing, so the stopping code runs to its end (a second SIGTERM had cut an RL sweep's stop
     short: no interruption records, a stale job.pid, exit 1). The handler left is a Python function, not SIG_IGN
     (which a child started meanwhile would inherit); the sweep restores its own handlers when it returns."""
-    from sweeps.common import STOP_SIGNALS, Stopped, raise_stopped
-
-    before = {s: signal.signal(s, raise_stopped) for s in STOP_SIGNALS}
+    before = catch_stops()
     reached = []
     try:
         with pytest.raises(Stopped) as stopped:
@@ -239,6 +238,61 @@ def test_a_second_stop_signal_does_not_cut_the_stop_short():
         reached.append("the end of the stop")
         assert all(callable(signal.getsignal(s)) and signal.getsignal(s) is not raise_stopped for s in STOP_SIGNALS)
     finally:
-        for s, h in before.items():
-            signal.signal(s, h)
+        restore(before)
     assert reached == ["the end of the stop"]
+
+
+def test_sighup_stops_a_sweep_unless_nohup_ignores_it():
+    """SIGHUP (a closed terminal) is a stop signal like SIGTERM; under ``nohup`` (SIGHUP ignored) it stays ignored."""
+    old = signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    try:
+        before = catch_stops()
+        assert signal.getsignal(signal.SIGHUP) is raise_stopped and set(before) == set(STOP_SIGNALS)
+        restore(before)
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
+        before = catch_stops()
+        assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN and signal.SIGHUP not in before
+        assert signal.getsignal(signal.SIGTERM) is raise_stopped
+        restore(before)
+    finally:
+        signal.signal(signal.SIGHUP, old)
+
+
+def test_output_whose_reader_is_gone_is_dropped_not_raised():
+    """A sweep's stdout is a pipe whose reader closed (``| head``): the write that fails (EPIPE) is dropped, the
+    stream's descriptor then points at /dev/null, and every later write and flush succeeds quietly."""
+    read, write = os.pipe()
+    raw = os.fdopen(write, "w")
+    out = LossyStream(raw)
+    out.write("first line\n")
+    out.flush()
+    assert os.read(read, 100) == b"first line\n"
+    os.close(read)  # the reader goes
+    old = signal.signal(signal.SIGPIPE, signal.SIG_IGN)  # as Python sets it: EPIPE, not a kill
+    try:
+        assert out.write("second line\n") == len("second line\n")
+        out.flush()
+        assert out.lost
+        assert os.path.samestat(os.fstat(raw.fileno()), os.stat(os.devnull))
+        print("third line", file=out, flush=True)
+        raw.close()
+    finally:
+        signal.signal(signal.SIGPIPE, old)
+
+
+@pytest.mark.slow  # about 20 s on 2 cores: keeps the default suite under ~10 min (`make test-slow` runs it)
+def test_a_table_sweep_whose_reader_is_gone_runs_to_its_end(tmp_path, data_root, tiny_button_dir):
+    """``python -m sweeps.run smoke ... | head -1``: the sweep's output pipe closes after its first line; the sweep
+    (whose next echo of its jobs' output once raised BrokenPipeError, leaving the multirun with no sweep) runs to
+    its end: exit 0, every job ok, results.csv written."""
+    sweep = tmp_path / "sweep"
+    proc = subprocess.Popen([sys.executable, "-m", "sweeps.run", *GT_ONLY, f"data_root={data_root}",
+                             f"sweep_dir={sweep}"], cwd=ROOT, env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL)
+    assert proc.stdout.readline().startswith(b"[sweep]")
+    proc.stdout.close()
+    assert proc.wait(timeout=300) == 0
+    assert (sweep / "results.csv").is_file()
+    assert json.loads((sweep / "sweep.json").read_text())["returncode"] == 0
+    states = [json.loads(m.read_text())["status"] for m in sweep.glob("*/metrics.json")]
+    assert states and set(states) == {"ok"}, states

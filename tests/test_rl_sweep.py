@@ -215,34 +215,42 @@ def _sessions(pids: set[int]) -> set[int]:
     return {procs[p][2] for p in pids if p in procs}
 
 
-def _stop_rl_sweep(args: list[str], sweep: Path, log: Path, ready, again: bool = False) -> tuple[set[int], list[int]]:
-    """Start ``sweeps.run <args>`` in its own session, wait until ``ready(sweep)``, SIGTERM it (``again``: a second
-    SIGTERM once it says it is stopping); check it exits with 128 + 15 and that 3 s later nothing is left of the tree
-    seen before the signal, of the sessions of that tree (the sweep's own, each srl-rl job's, stage 1's multirun) or
-    of any live ``job.pid``. Returns (tree, job.pid pids)."""
+def _stop_rl_sweep(args: list[str], sweep: Path, log: Path, ready, again: bool = False, sig: int = signal.SIGTERM,
+                   reader_gone: bool = False) -> tuple[set[int], list[int]]:
+    """Start ``sweeps.run <args>`` in its own session, wait until ``ready(sweep)``, send it ``sig`` (``again``: a
+    second SIGTERM once it says it is stopping; ``reader_gone``: its output is a pipe, closed before the signal, as
+    ``| head`` would); check it exits with 128 + the signal and that 3 s later nothing is left of the tree seen
+    before the signal, of the sessions of that tree (the sweep's own, each srl-rl job's, stage 1's multirun) or of
+    any live ``job.pid``. Returns (tree, job.pid pids)."""
     env = dict(os.environ, OMP_NUM_THREADS="1", WANDB_MODE="offline", PYTHONWARNINGS="ignore")
-    proc = subprocess.Popen([sys.executable, "-m", "sweeps.run", *args], cwd=ROOT, env=env, stdout=open(log, "w"),
-                            stderr=subprocess.STDOUT, start_new_session=True)  # noqa: SIM115
+    out = subprocess.PIPE if reader_gone else open(log, "w")  # noqa: SIM115
+    proc = subprocess.Popen([sys.executable, "-m", "sweeps.run", *args], cwd=ROOT, env=env, stdout=out,
+                            stderr=subprocess.STDOUT, start_new_session=True)
     t0 = time.time()
     while not ready(sweep):
-        assert proc.poll() is None and time.time() - t0 < 300, log.read_text()[-3000:]
+        assert proc.poll() is None and time.time() - t0 < 300, "" if reader_gone else log.read_text()[-3000:]
         time.sleep(0.1)
     pids = [json.loads(f.read_text())["pid"] for f in sweep.glob("**/job.pid")]
     tree = _tree(proc.pid)
     sessions = _sessions(tree) | {proc.pid}
     assert set(pids) <= tree, (pids, tree)
-    os.kill(proc.pid, signal.SIGTERM)
+    if reader_gone:
+        proc.stdout.close()
+    os.kill(proc.pid, sig)
     if again:  # a second SIGTERM while the jobs stop (a supervisor's, a second Ctrl-C): the stop goes on to its end
         while "stopping every job" not in log.read_text() and proc.poll() is None:
             time.sleep(0.02)
         os.kill(proc.pid, signal.SIGTERM)
-    assert proc.wait(timeout=60) == 128 + signal.SIGTERM, log.read_text()[-3000:]
+    assert proc.wait(timeout=60) == 128 + sig, "" if reader_gone else log.read_text()[-3000:]
     time.sleep(3)
     left = {p: v for p, v in _procs().items() if p in tree or p in pids or v[2] in sessions}
     assert not left, f"processes of the sweep alive 3 s after it exited: {left}"
-    out = log.read_text()
-    assert "[rl-sweep] SIGTERM: stopping every job" in out and "[rl-sweep] stopped by SIGTERM" in out, out[-3000:]
-    assert json.loads((sweep / "sweep.json").read_text())["stopped"] == "SIGTERM"
+    name = signal.Signals(sig).name
+    assert json.loads((sweep / "sweep.json").read_text())["stopped"] == name
+    if not reader_gone:
+        text = log.read_text()
+        assert f"[rl-sweep] {name}: stopping every job" in text, text[-3000:]
+        assert f"[rl-sweep] stopped by {name}" in text, text[-3000:]
     return tree, pids
 
 
@@ -278,6 +286,26 @@ def test_sigterm_ends_every_process_of_an_rl_sweep(moment, tmp_path):
     for d in jobs:
         rl = json.loads((d / "rl.json").read_text())
         assert rl["status"] == "interrupted" and "restarts from step 0" in rl["error"], rl
+        assert not (d / "job.pid").exists()
+
+
+@pytest.mark.parametrize("how", ["reader gone, then SIGTERM", "SIGHUP"])
+def test_a_closed_terminal_or_a_gone_reader_still_ends_every_process(how, tmp_path):
+    """Two ways an RL sweep once left its jobs running with no sweep (``sweeps.stopping``): its output's reader gone
+    (``| head``; the stop's first line raised BrokenPipeError) and SIGHUP (a closed terminal: Python's default ended
+    the sweep at once). Now each stops the jobs (starting, as above) and records them: exit 128 + the signal."""
+    sweep = tmp_path / "sweep"
+    jobs = [sweep / "0_ground_truth_s0", sweep / "1_random_s0"]
+
+    def ready(_):
+        return all((d / "job.pid").is_file() for d in jobs)
+
+    sig = signal.SIGHUP if how == "SIGHUP" else signal.SIGTERM
+    _, pids = _stop_rl_sweep([str(_two_jobs(tmp_path)), "jobs=2", f"sweep_dir={sweep}"], sweep, tmp_path / "sweep.log",
+                             ready, sig=sig, reader_gone=how != "SIGHUP")
+    assert len(pids) == 2
+    for d in jobs:
+        assert json.loads((d / "rl.json").read_text())["status"] == "interrupted"
         assert not (d / "job.pid").exists()
 
 
