@@ -72,6 +72,7 @@ from pathlib import Path
 import yaml
 
 from srl.files import write_json, write_text
+from srl.machine import describe, machine
 from sweeps.committed import rl_sources
 from sweeps.common import (
     ROOT,
@@ -194,6 +195,16 @@ def documented_times(times: Path | None, results: Path, profile: str, table: int
     return per, mean
 
 
+def documented_machines(times: Path | None, profile: str) -> list[str]:
+    """The machines the documented times of ``profile`` were measured on (``benchmark_times.yaml``'s ``machines``,
+    by the pages its entries cite), in the file's order."""
+    if times is None or not times.is_file():
+        return []
+    doc = yaml.safe_load(times.read_text()) or {}
+    pages = {e["page"] for key in ("tables", "columns", "rl") for e in doc.get(key, []) if e.get("profile") == profile}
+    return list(dict.fromkeys(m["said"] for m in doc.get("machines", []) if m["page"] in pages))
+
+
 def job_seconds(column: str, measured: dict, documented: dict, doc_mean: float | None) -> tuple[float | None, str]:
     """(seconds one job of ``column`` takes, where that came from)."""
     if measured.get(column):
@@ -272,7 +283,7 @@ def plan(d: dict, opts: dict, extra: list[str], root: Path) -> dict:
                              f"{', '.join(d['rl']) or 'none'})")
         parts.append(_rl_part(d, d["rl"][profile], profile, every, asked, seeds, parts, root, results, opts))
     return {"profile": profile, "columns": "all" if every else asked, "results": str(results), "parts": parts,
-            "jobs": jobs}
+            "jobs": jobs, "documented_on": documented_machines(d["times"], profile)}
 
 
 def _rl_part(d, path: Path, profile, every, asked, seeds, parts, root, results, opts) -> dict:
@@ -347,6 +358,10 @@ def estimate_lines(p: dict) -> list[str]:
     said = f"about {fmt_duration(total)}" if total or not unknown else "unknown"
     lines.append(f"[benchmark] estimate: {said} in all{more}, {p['jobs']} jobs at a time "
                  "(from the committed wall_time_s rows, else the documented times of sweeps/benchmark_times.yaml)")
+    if p.get("documented_on") and any("documented" in part["how"] for part in p["parts"]):
+        lines.append(f"[benchmark] the documented times were measured on {'; '.join(p['documented_on'])}; this "
+                     f"machine: {describe(machine())} (another CPU or precision moves them: "
+                     "docs/results/benchmark-cpu.md#the-machines)")
     return lines
 
 

@@ -10,6 +10,15 @@
 #   the same (profile, table, column) wins: the last ones are the whole benchmark's own measured means
 #   (docs/results/benchmark-cpu.md), for the columns whose older documented time was far off.
 # rl: the RL table's stage 2 (`sweep_s` for `jobs` jobs, `parallel` at a time), or per job of `columns`.
+# machines: where each page's times were measured, as the page says it (`text`, found in the page by the same test;
+#   `said` is how the estimate names it), or "not recorded": the estimate prints them beside this machine.
+machines:
+  - {page: docs/results/2026-12-14-cpu-tables-run.md, text: "on this AMX CPU",
+     said: "a CPU with AMX-BF16 (precision auto: bf16-mixed)"}
+  - {page: docs/results/benchmark-cpu.md, text: "an AMD EPYC with no native bf16",
+     said: "AMD EPYC, 2 cores, no native bf16 (32-true)"}
+  - {page: docs/results/anchors.md, said: "a machine not recorded"}
+  - {page: docs/rl.md, said: "a machine not recorded"}
 tables:
   - {profile: cpu, table: 1, file: table1-cpu.csv, sweep_s: 561, parallel: 2, text: "561 s",
      page: docs/results/2026-12-14-cpu-tables-run.md}

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from srl.machine import describe, machine
 from sweeps.benchmark import floor_check, load_benchmark, plan
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -32,6 +33,10 @@ def test_documented_times_are_written_in_their_pages():
     assert entries
     for e in entries:
         assert e["text"] in (ROOT / e["page"]).read_text(), (e["page"], e["text"])
+    machines = {m["page"]: m for m in doc["machines"]}  # every cited page says where it measured, or is "not recorded"
+    assert {e["page"] for e in entries} <= set(machines)
+    for m in machines.values():
+        assert m.get("text", "") in (ROOT / m["page"]).read_text() and ("text" in m) != ("not recorded" in m["said"])
 
 
 def test_dry_run_of_the_whole_cpu_benchmark_plans_every_part_and_prints_the_estimate(tmp_path):
@@ -41,6 +46,8 @@ def test_dry_run_of_the_whole_cpu_benchmark_plans_every_part_and_prints_the_esti
     lines = out.stdout.splitlines()
     for part in ("table1", "table2", "table3", "table4", "rl"):
         assert any(x.startswith(f"[benchmark] estimate {part}: ") for x in lines), part
+    on = next(x for x in lines if x.startswith("[benchmark] the documented times were measured on "))
+    assert "AMX-BF16" in on and f"this machine: {describe(machine())} " in on  # where the times come from, and here
     total = next(x for x in lines if x.startswith("[benchmark] estimate: "))
     assert total.startswith("[benchmark] estimate: about ") and " h in all" in total
     hours = float(total.split("about ")[1].split(" h")[0])
