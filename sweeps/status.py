@@ -119,6 +119,24 @@ def job_left(row: dict, by_col: dict, overall: list[float]) -> float | None:
     return sum(times) / len(times) if times else None
 
 
+def running_left(row: dict, by_col: dict, overall: list[float], planned: dict | None = None) -> str:
+    """A running job's time left in words: ``about 3 min left`` (its column's done jobs' mean, else ``planned``'s
+    seconds for its column, less what it has run), ``past its column's mean (6 min)`` / ``past the plan's 4 min``
+    once it has run longer than that (not "0 s left": how long it still runs is then unknown), or ``time left
+    unknown``."""
+    left = job_left(row, by_col, overall)
+    times = by_col.get(row["column"])
+    expected, whose = (sum(times) / len(times), "its column's mean") if times else (
+        (planned or {}).get(row["column"]), "the plan's")
+    if left is None and expected is not None:
+        left = max(0.0, expected - (row["elapsed_s"] or 0.0))
+    if left is None:
+        return "time left unknown"
+    if expected is not None and (row["elapsed_s"] or 0.0) > expected:
+        return f"past {whose} ({fmt_duration(expected)})" if times else f"past {whose} {fmt_duration(expected)}"
+    return f"about {fmt_duration(left)} left"
+
+
 def estimate(rows: list[dict], parallel: int) -> tuple[float | None, str, bool]:
     """(seconds left, how they were estimated, whether the estimate is partial): the sum of :func:`job_left` over
     the jobs to go, ``parallel`` jobs at a time. A running job of a column with no done job has no estimate: the
@@ -217,11 +235,7 @@ def status_lines(sweep_dir: str | Path, planned: dict | None = None) -> list[str
         if r["state"] == "done":
             extra = f"{r['wall_time_s']:.0f} s" if isinstance(r["wall_time_s"], (int, float)) else ""
         elif r["state"] == "running":
-            left = job_left(r, by_col, overall)
-            if left is None and (planned or {}).get(r["column"]) is not None:
-                left = max(0.0, planned[r["column"]] - (r["elapsed_s"] or 0.0))
-            extra = (f"for {fmt_duration(r['elapsed_s'])} (pid {r['pid']}), "
-                     + (f"about {fmt_duration(left)} left" if left is not None else "time left unknown"))
+            extra = f"for {fmt_duration(r['elapsed_s'])} (pid {r['pid']}), {running_left(r, by_col, overall, planned)}"
         elif r["state"] == "interrupted":
             extra = (f"{r['reason']}; " if r["reason"] else "") + (
                 "resumes from checkpoints/last.ckpt" if r["checkpoint"] else "restarts (no checkpoint)")

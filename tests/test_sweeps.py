@@ -676,6 +676,22 @@ def _status_sweep(folder: Path, jobs: dict, parallel: int = 1) -> list[str]:
     return status_lines(folder)
 
 
+def test_status_of_a_job_running_past_its_expected_time_says_so(tmp_path):
+    """A supervised job running for 100 s where its column's done job took 40 s: not "about 0 s left" (it has no
+    end in sight then) but "past its column's mean (40 s)"; one at 30 s still has about 10 s left. The plan's time
+    (a benchmark part's) when its column has no done job: "past the plan's 4 min"."""
+    from sweeps.status import running_left
+
+    out = _status_sweep(tmp_path / "a", {("supervised", 0): ("done", 40.0), ("supervised", 1): ("running", 100.0),
+                                         ("supervised", 2): ("running", 30.0)}, parallel=2)
+    assert "past its column's mean (40 s)" in next(x for x in out if x.lstrip().startswith("supervised seed 1"))
+    assert "about 10 s left" in next(x for x in out if x.lstrip().startswith("supervised seed 2"))
+    row = {"column": "ae", "state": "running", "elapsed_s": 300.0}
+    assert running_left(row, {}, [40.0], {"ae": 240.0}) == "past the plan's 4 min"
+    assert running_left(row, {}, [40.0], {"ae": 400.0}) == "about 2 min left"  # 100 s
+    assert running_left(row, {}, [40.0]) == "time left unknown"
+
+
 def test_status_time_left_of_a_running_job_of_a_column_with_no_done_job_is_unknown(tmp_path):
     """A 15-minute autoencoder running for 5 min beside 40-s supervised jobs: its time left is not the others' mean
     less what it has run (0 s), it is unknown, and the total says it is partial, leaving that job out."""
