@@ -519,8 +519,9 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_results(smoke_sweep, data_r
 
 @pytest.mark.slow  # tens of seconds on 2 cores: keeps the default suite under ~10 min (`make test-slow` runs it)
 def test_sigterm_ends_every_job_and_leaves_them_resumable(data_root, tiny_button_dir, tmp_path):
-    """SIGTERM to sweeps.run alone (its jobs run in another process group): within seconds no process of the sweep
-    is left (the joblib workers included), and the interrupted job says so and keeps its last.ckpt."""
+    """SIGTERM to sweeps.run alone (its jobs run in another process group), and a second one while it stops them
+    (ignored: it had cut the stop short): within seconds no process of the sweep is left (the joblib workers
+    included), and the interrupted job says so and keeps its last.ckpt."""
     import torch
 
     sweep = tmp_path / "sweep"
@@ -531,6 +532,9 @@ def test_sigterm_ends_every_job_and_leaves_them_resumable(data_root, tiny_button
     assert job_pid in tree
     t0 = time.time()
     os.kill(proc.pid, signal.SIGTERM)
+    while "stopping every job" not in (tmp_path / "sweep.log").read_text() and proc.poll() is None:
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGTERM)  # the second, while the jobs stop
     assert proc.wait(timeout=30) == 128 + signal.SIGTERM
     took = time.time() - t0
     deadline = time.time() + 3
