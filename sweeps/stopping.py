@@ -99,5 +99,7 @@ class LossyStream:
 def lossy_output() -> None:
     """``sys.stdout`` and ``sys.stderr`` as :class:`LossyStream`: for a sweep's process (``python -m sweeps.run``),
     whose output is a courtesy and whose jobs must be stopped whatever happened to its reader."""
-    sys.stdout = LossyStream(sys.stdout)
-    sys.stderr = LossyStream(sys.stderr)
+    if sys.stdout is not None:  # None: started with the descriptor closed (print then writes nothing anyway)
+        sys.stdout = LossyStream(sys.stdout)
+    if sys.stderr is not None:
+        sys.stderr = LossyStream(sys.stderr)
