@@ -222,6 +222,34 @@ def pid_alive(info: dict | None) -> bool:
     return ticks is not None and (info.get("start_ticks") is None or ticks == info["start_ticks"])
 
 
+def earlier_runs(job_dir: Path) -> list[float]:
+    """The seconds of a job's earlier runs, read from its interruption record (``metrics.json`` with ``"status":
+    "interrupted"``): ``wall_time_segments_s`` when it was resumed before, else its one ``wall_time_s``. A job that
+    resumes from its ``last.ckpt`` adds them to its own time, so that its ``wall_time_s`` is what the job cost,
+    not its last run's. Empty for any other record (a run killed by kill -9 records nothing: its time is lost)."""
+
+    try:
+        record = json.loads((Path(job_dir) / "metrics.json").read_text())
+    except (OSError, ValueError):
+        return []
+    if not isinstance(record, dict) or record.get("status") != "interrupted":
+        return []
+    runs = record.get("wall_time_segments_s")
+    if runs is None:
+        runs = [] if record.get("wall_time_s") is None else [record["wall_time_s"]]
+    return [float(x) for x in runs]
+
+
+def with_earlier_runs(record: dict, earlier: list[float]) -> dict:
+    """``record`` (a job's metrics.json: ok or interrupted) with ``wall_time_s`` the sum over ``earlier`` and its
+    own run, and ``wall_time_segments_s`` the list of them; unchanged when there were no earlier runs."""
+
+    if not earlier:
+        return record
+    runs = [*earlier, float(record.get("wall_time_s") or 0.0)]
+    return {**record, "wall_time_s": round(sum(runs), 2), "wall_time_segments_s": runs}
+
+
 def job_state(job_dir: Path, result: str = "metrics.json") -> dict:
     """One job folder's state, from files and /proc only: {"state": done | running | interrupted | failed,
     "reason", "wall_time_s" (done jobs), "elapsed_s" (running jobs), "checkpoint" (has checkpoints/last.ckpt),

@@ -15,7 +15,8 @@
    through an fsspec transaction, is kept) and its process exits (a joblib worker must not go on to the next
    job). A rerun of the sweep
    (``SRL_SWEEP_PLAN``, written by ``sweeps.run``) tells each job to skip (done with the same config: returns
-   at once), resume (``ckpt_path=<its last.ckpt>``: srl-train's resume) or start afresh.
+   at once), resume (``ckpt_path=<its last.ckpt>``: srl-train's resume) or start afresh. A resumed job's
+   ``wall_time_s`` is the sum over its runs (``wall_time_segments_s``: ``sweeps.folders.earlier_runs``).
 
 ``python -m sweeps.job -m ...`` takes exactly the overrides of ``srl-train -m ...``.
 """
@@ -42,7 +43,7 @@ from srl.errors import CheckpointError, check_checkpoint
 from srl.files import write_json
 from srl.run.build import CONF_DIR, dataset_dir
 from srl.run.training import run
-from sweeps.folders import LAST_CKPT, write_pid_file
+from sweeps.folders import LAST_CKPT, earlier_runs, with_earlier_runs, write_pid_file
 
 
 class JobInterrupted(BaseException):
@@ -140,12 +141,14 @@ def main(cfg: DictConfig) -> float:
         shutil.copytree(run_dir / ".hydra", home / ".hydra", dirs_exist_ok=True)
         with open_dict(cfg):
             cfg.run_dir = str(home)
+    earlier: list[float] = []  # the seconds of this job's earlier runs, when it resumes from their checkpoint
     if plan["action"] == "resume":
         ckpt = home / LAST_CKPT
         try:
             check_checkpoint(ckpt)
             with open_dict(cfg):
                 cfg.ckpt_path = str(ckpt)
+            earlier = [float(x) for x in plan.get("earlier_s", earlier_runs(home))]  # sweeps.run read them
             print(f"[sweep] job {num + 1}/{total} resuming: {label} from {ckpt}", flush=True)
         except CheckpointError as e:
             print(f"[sweep] job {num + 1}/{total}: {e}; starting afresh", flush=True)
@@ -167,13 +170,19 @@ def main(cfg: DictConfig) -> float:
                 cfg.trainer.devices = [gpu]
             print(f"[sweep] job {num + 1}/{total} on GPU {gpu}", flush=True)
         metrics = run(cfg)
+        took = f"{time.time() - t0:.0f} s"
+        if earlier:  # its record says what the job cost, its earlier runs included
+            record = with_earlier_runs(json.loads((home / "metrics.json").read_text()), earlier)
+            write_json(home / "metrics.json", record, "the run's metrics")
+            took += f"; {record['wall_time_s']:.0f} s over its {len(earlier) + 1} runs"
         print(f"[sweep] job {num + 1}/{total} ok: {label} (val KNN-MSE ratio "
-              f"{metrics['val']['knn_mse_ratio']:.3g}, {time.time() - t0:.0f} s)", flush=True)
+              f"{metrics['val']['knn_mse_ratio']:.3g}, {took})", flush=True)
         return float(metrics["val"]["knn_mse"])
     except JobInterrupted as exc:
-        write_json(home / "metrics.json", {
+        write_json(home / "metrics.json", with_earlier_runs({
             "status": "interrupted", "signal": str(exc), "wall_time_s": round(time.time() - t0, 2), **_data(cfg),
-            "error": f"interrupted by {exc} (run the sweep's command again to resume it)"}, "the interruption record")
+            "error": f"interrupted by {exc} (run the sweep's command again to resume it)"}, earlier),
+            "the interruption record")
         print(f"[sweep] job {num + 1}/{total} interrupted by {exc}: {label}", flush=True)
         if pid_file is not None:
             pid_file.unlink(missing_ok=True)

@@ -76,6 +76,7 @@ from sweeps.common import (
 from sweeps.folders import (
     PID_FILE,
     dataset_checksum,
+    earlier_runs,
     group_alive,
     job_key,
     job_state,
@@ -606,6 +607,8 @@ def sweep(argv: list[str] | None = None) -> int:
         if plan:
             for e in plan.values():
                 if e["dir"] and e["action"] != "skip":
+                    if e["action"] == "resume":  # its record goes; the job adds its earlier runs' time to its own
+                        e["earlier_s"] = earlier_runs(Path(e["dir"]))
                     _clear(Path(e["dir"]), keep_checkpoints=e["action"] == "resume")
             write_json(sweep_dir / PLAN, {"jobs": plan})
             print(f"[sweep] resuming {sweep_dir}: {actions.count('skip')} done (kept), {actions.count('resume')} "

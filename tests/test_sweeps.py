@@ -416,6 +416,30 @@ def test_each_jobs_wall_time_is_a_row_and_survives_rows(tmp_path):
     assert (later / "results.csv").read_text() == (sweep / "results.csv").read_text()
 
 
+def test_a_resumed_jobs_wall_time_is_the_sum_over_its_runs(tmp_path):
+    """A job resumed from its last.ckpt adds the seconds its interruption record holds (once, or the list of a job
+    resumed before) to its own run; any other record (ok, failed, none: a kill -9) adds nothing."""
+    from sweeps.folders import earlier_runs, with_earlier_runs
+
+    job = tmp_path / "0_pca_s0"
+    job.mkdir()
+    assert earlier_runs(job) == []  # no record
+    for record in ({"status": "ok", "wall_time_s": 9.0}, {"status": "failed", "wall_time_s": 9.0}):
+        (job / "metrics.json").write_text(json.dumps(record))
+        assert earlier_runs(job) == []
+    (job / "metrics.json").write_text("{not json")
+    assert earlier_runs(job) == []
+    (job / "metrics.json").write_text(json.dumps({"status": "interrupted", "wall_time_s": 480.5}))
+    assert earlier_runs(job) == [480.5]
+    second = with_earlier_runs({"status": "interrupted", "wall_time_s": 100.25}, [480.5])
+    assert second["wall_time_s"] == 580.75 and second["wall_time_segments_s"] == [480.5, 100.25]
+    (job / "metrics.json").write_text(json.dumps(second))
+    assert earlier_runs(job) == [480.5, 100.25]  # the list, not the sum counted once more
+    done = with_earlier_runs({"status": "ok", "val": {}, "wall_time_s": 25.0}, earlier_runs(job))
+    assert done["wall_time_s"] == 605.75 and done["wall_time_segments_s"] == [480.5, 100.25, 25.0]
+    assert with_earlier_runs({"status": "ok", "wall_time_s": 25.0}, []) == {"status": "ok", "wall_time_s": 25.0}
+
+
 # ------------------------------------------------------------------------------------ resume, stop, status
 def _alive(pid: int) -> bool:
     try:
@@ -553,6 +577,15 @@ def test_sigterm_ends_every_job_and_leaves_them_resumable(data_root, tiny_button
                             capture_output=True, text=True, timeout=60)
     assert "interrupted by SIGTERM; resumes from checkpoints/last.ckpt" in status.stdout, status.stdout
     assert json.loads((sweep / "sweep.json").read_text())["stopped"] == "SIGTERM"
+    # the same command resumes it: its wall_time_s is what the job cost over both runs, not its last run's
+    p = _sweep(args)
+    assert p.returncode == 0, p.stdout[-4000:] + p.stderr[-4000:]
+    done = json.loads((training / "metrics.json").read_text())
+    assert done["status"] == "ok", done
+    assert "wall_time_segments_s" in done, "\n".join(x for x in p.stdout.splitlines() if "[sweep]" in x)
+    first, last = done["wall_time_segments_s"]
+    assert first == record["wall_time_s"] and done["wall_time_s"] == pytest.approx(first + last, abs=0.01)
+    assert "over its 2 runs" in p.stdout
 
 
 def test_a_rerun_keeps_done_jobs_and_refuses_a_changed_config(smoke_sweep, data_root):
