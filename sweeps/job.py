@@ -16,7 +16,8 @@
    job). A rerun of the sweep
    (``SRL_SWEEP_PLAN``, written by ``sweeps.run``) tells each job to skip (done with the same config: returns
    at once), resume (``ckpt_path=<its last.ckpt>``: srl-train's resume) or start afresh. A resumed job's
-   ``wall_time_s`` is the sum over its runs (``wall_time_segments_s``: ``sweeps.folders.earlier_runs``).
+   ``wall_time_s`` is the sum over its runs (``wall_time_segments_s``; the earlier ones from the plan's
+   ``earlier_s``: ``sweeps.folders.earlier_runs``).
 
 ``python -m sweeps.job -m ...`` takes exactly the overrides of ``srl-train -m ...``.
 """
@@ -43,7 +44,7 @@ from srl.errors import CheckpointError, check_checkpoint
 from srl.files import write_json
 from srl.run.build import CONF_DIR, dataset_dir
 from srl.run.training import run
-from sweeps.folders import LAST_CKPT, earlier_runs, with_earlier_runs, write_pid_file
+from sweeps.folders import LAST_CKPT, with_earlier_runs, write_pid_file
 
 
 class JobInterrupted(BaseException):
@@ -148,7 +149,7 @@ def main(cfg: DictConfig) -> float:
             check_checkpoint(ckpt)
             with open_dict(cfg):
                 cfg.ckpt_path = str(ckpt)
-            earlier = [float(x) for x in plan.get("earlier_s", earlier_runs(home))]  # sweeps.run read them
+            earlier = [float(x) for x in plan.get("earlier_s", [])]  # read by sweeps.run before it dropped the record
             print(f"[sweep] job {num + 1}/{total} resuming: {label} from {ckpt}", flush=True)
         except CheckpointError as e:
             print(f"[sweep] job {num + 1}/{total}: {e}; starting afresh", flush=True)
