@@ -46,7 +46,9 @@ cores, native bf16): the benchmark's measured wall time is their sum, which ``st
 piece is also ``<sweep dir>/piece.json``, rewritten every minute (``sweeps.wallclock``): a run killed without a
 word (kill -9, the end of a session) is counted by the next run of the command to its last beat, ``"rc":
 "killed"``. A piece that ran on another machine (a new machine starts bare) is a part of its own: a part's wall time
-is its piece's.
+is its piece's. ``parts=rl`` without its table part, on a folder that lacks the RL table's encoders (a new machine),
+trains them first with that table part's sweep (its ``train`` columns x the RL seeds, into its folder; the estimate
+says so): the RL part needs no earlier piece on the same machine.
 
 **The merge** (the committed CSVs are not touched): each new column's rows go to ``<sweep dir>/table<N>-<profile>-
 <column>.csv`` (long format; RL: ``rl-table2-<column>.csv``), and ``<sweep dir>/leaderboard/`` gets copies of the
@@ -246,7 +248,7 @@ def plan(d: dict, opts: dict, extra: list[str], root: Path) -> dict:
         if column_file(c, extra) is None:
             raise SweepError(f"columns={opts['columns']}: {c!r} has no conf/experiment/cols/{c}.yaml")
     seeds = int_list("seeds", opts["seeds"]) if opts.get("seeds") else None
-    jobs = int(opts.get("jobs") or 0) or (2 if profile in ("cpu", "pretrained") else 1)
+    jobs = table_jobs(opts, profile)
     passed = [f"{k}={opts[k]}" for k in PART_OPTIONS if k in opts]
     results = Path(opts.get("results") or d["results"]).resolve()
     parts = []
@@ -286,6 +288,11 @@ def plan(d: dict, opts: dict, extra: list[str], root: Path) -> dict:
             "jobs": jobs, "documented_on": documented_machines(d["times"], profile)}
 
 
+def table_jobs(opts: dict, profile: str) -> int:
+    """A table part's jobs at a time: ``jobs=``, else 2 under the CPU profiles, else 1."""
+    return int(opts.get("jobs") or 0) or (2 if profile in ("cpu", "pretrained") else 1)
+
+
 def _rl_part(d, path: Path, profile, every, asked, seeds, parts, root, results, opts) -> dict:
     rl = yaml.safe_load(path.read_text()) or {}
     reps = (rl.get("representations") or {}).get("sweep")
@@ -304,6 +311,9 @@ def _rl_part(d, path: Path, profile, every, asked, seeds, parts, root, results, 
         raise SweepError(f"rl=true: the RL seeds {missing} are not among table {source['table']}'s seeds "
                          f"({source['seeds']}): its runs are the RL table's encoders")
     folder = root / "rl"
+    ran = opts["parts"].split(",") if opts.get("parts") else None
+    encoders = (encoders_left(columns, part_seeds, source, table_jobs(opts, profile))
+                if ran is not None and source["name"] not in ran else None)  # else the table part runs first
     measured = committed_times(results, RL_STEM)
     documented, doc_mean = documented_times(d["times"], results, profile, None)
     done = _done_jobs(folder)
@@ -314,12 +324,35 @@ def _rl_part(d, path: Path, profile, every, asked, seeds, parts, root, results, 
             "rl": {**rl, "columns": columns, "name": rl.get("name", path.stem)}, "columns": columns,
             "new": [c["column"] for c in columns],
             "sources": {} if every else {c["column"]: c.get("train") or c["obs"] for c in columns},
+            "source": source["name"], "encoders": encoders,
             "seeds": part_seeds, "dir": str(folder), "estimate_s": total / jobs if not unknown or total else None,
             "unknown_jobs": unknown, "jobs_left": sum((c["column"], s) not in done for c in columns
                                                        for s in part_seeds), "how": how, "job_s": job_s,
             "args": [str(root / "rl.yaml"), f"sweep_dir={folder}", f"reuse={source['dir']}",
                      f"seeds={','.join(map(str, part_seeds))}",
                      *([f"data_root={opts['data_root']}"] if opts.get("data_root") else [])]}
+
+
+def encoders_left(columns: list[dict], seeds: list[int], source: dict, jobs: int) -> dict | None:
+    """The RL part's encoders (its ``obs: learned`` columns' ``train`` runs) that its table part's folder lacks, when
+    that part does not run first (``parts=rl`` on a new machine, which starts bare): ``{columns, seeds, jobs_left,
+    estimate_s, unknown_jobs}`` (the estimate at the table part's seconds a job, ``jobs`` at a time), else None."""
+    done = _done_jobs(Path(source["dir"]))
+    missing = list(dict.fromkeys((c["train"], s) for c in columns if c.get("train") for s in seeds
+                                 if (c["train"], s) not in done))
+    if not missing:
+        return None
+    secs = [source["job_s"].get(c) for c, _ in missing]
+    return {"columns": list(dict.fromkeys(c for c, _ in missing)), "seeds": sorted({s for _, s in missing}),
+            "jobs_left": len(missing), "estimate_s": sum(x or 0.0 for x in secs) / jobs,
+            "unknown_jobs": sum(x is None for x in secs)}
+
+
+def encoder_args(source: dict, encoders: dict) -> list[str]:
+    """The table part's sweep restricted to the RL part's missing encoders (its columns x seeds; done ones skip)."""
+    definition, folder, _seeds, *rest = source["args"]
+    return [definition, folder, f"seeds={','.join(map(str, encoders['seeds']))}",
+            f"columns={','.join(encoders['columns'])}", *rest]
 
 
 def committed_columns(t: dict, results: Path, stem: str) -> list[str]:
@@ -354,6 +387,14 @@ def estimate_lines(p: dict) -> list[str]:
                      f"go{extra} ({part['how']})")
         total += left or 0.0
         unknown += part["unknown_jobs"]
+        enc = part.get("encoders")
+        if enc:
+            extra = f", {enc['unknown_jobs']} of unknown time" if enc["unknown_jobs"] else ""
+            lines.append(f"[benchmark] estimate {part['name']}'s encoders: {fmt_duration(enc['estimate_s'])} for "
+                         f"{enc['jobs_left']} {part['source']} job(s) first{extra} ({', '.join(enc['columns'])} x "
+                         f"seeds {','.join(map(str, enc['seeds']))}: not in {part['source']}'s folder)")
+            total += enc["estimate_s"]
+            unknown += enc["unknown_jobs"]
     more = f", not counting {unknown} job(s) of unknown time" if unknown else ""
     said = f"about {fmt_duration(total)}" if total or not unknown else "unknown"
     lines.append(f"[benchmark] estimate: {said} in all{more}, {p['jobs']} jobs at a time "
@@ -392,6 +433,10 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
             if part["name"] not in run:
                 print(f"[benchmark] {part['name']}: not in parts={opts['parts']}", flush=True)
                 continue
+            if part.get("encoders"):
+                source = next(x for x in p["parts"] if x["name"] == part["source"])
+                print(f"[benchmark] {part['name']}: first its encoders: python -m sweeps.run "
+                      f"{shlex.join(encoder_args(source, part['encoders']))}", flush=True)
             print(f"[benchmark] {part['name']}: {', '.join(c['column'] for c in part['columns'])} x seeds "
                   f"{','.join(map(str, part['seeds']))}: python -m sweeps.run {shlex.join(part['args'])}", flush=True)
         return 0
@@ -424,10 +469,25 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
                     continue
                 ran.append(part["name"])
                 if part["kind"] == "table":
-                    t = yaml.safe_load(Path(part["definition"]).read_text())
-                    t.update(name=part["definition_name"], columns=part["columns"])
-                    write_text(root / f"{part['name']}.yaml", yaml.safe_dump(t, sort_keys=False))
+                    _write_table(root, part)
                 else:
+                    source = next(x for x in p["parts"] if x["name"] == part["source"])
+                    enc = encoders_left(part["columns"], part["seeds"], source, p["jobs"]) if part.get(
+                        "encoders") else None  # read again: the folder may have them by now
+                    if enc:
+                        print(f"[benchmark] {part['name']}: {source['dir']} lacks {enc['jobs_left']} of its encoders "
+                              f"({', '.join(enc['columns'])} x seeds {','.join(map(str, enc['seeds']))}): training "
+                              f"them first with {source['name']}'s sweep", flush=True)
+                        _write_table(root, source)
+                        rc = run_part("sweeps.run", encoder_args(source, enc))
+                        if rc >= 128:
+                            status = rc
+                            return record_stop(manifest, manifest_path, rc, "benchmark", f"in {part['name']}")
+                        if rc:
+                            print(f"[benchmark] {part['name']}: its encoders' sweep ended with exit status {rc}: "
+                                  "the RL part does not start", flush=True)
+                            worst = max(worst, rc)
+                            continue
                     write_text(root / "rl.yaml", yaml.safe_dump(part["rl"], sort_keys=False))
                 print(f"[benchmark] {part['name']}: {', '.join(c['column'] for c in part['columns'])} -> "
                       f"{part['dir']}", flush=True)
@@ -451,6 +511,13 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
             manifest.setdefault("pieces", []).append(clock.stop(status))
             write_json(manifest_path, manifest)
             clock.remove()
+
+
+def _write_table(root: Path, part: dict) -> None:
+    """A table part's definition, restricted to its columns: ``<sweep dir>/table<N>.yaml``."""
+    t = yaml.safe_load(Path(part["definition"]).read_text())
+    t.update(name=part["definition_name"], columns=part["columns"])
+    write_text(root / f"{part['name']}.yaml", yaml.safe_dump(t, sort_keys=False))
 
 
 # ------------------------------------------------------------------------------------------ merging

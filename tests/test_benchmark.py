@@ -94,6 +94,14 @@ def test_parts_runs_a_piece_and_names_the_others():
     assert "[benchmark] table2: not in parts=table1,rl" in lines
     assert "[benchmark] table4: not in parts=table1,rl" in lines
     assert any(x.startswith("[benchmark] estimate table3: ") for x in lines)  # the estimate is the whole benchmark's
+    # table 2 does not run first and the bare folder lacks pca's seed-0 run: the RL part trains it first
+    enc = next(x for x in lines if x.startswith("[benchmark] rl: first its encoders: python -m sweeps.run "))
+    assert enc.endswith("table2.yaml sweep_dir=" + enc.split("sweep_dir=")[1].split()[0] + " seeds=0 columns=pca") \
+        and "/table2 " in enc, enc
+    assert any(x.startswith("[benchmark] estimate rl's encoders: ") and "for 1 table2 job(s) first (pca x seeds 0"
+               in x for x in lines), lines
+    whole = _run("benchmark", "columns=pca", "rl=true", "seeds=0", "dry_run=true", timeout=60).stdout
+    assert "first its encoders" not in whole and "rl's encoders" not in whole  # the table-2 part runs before it
     bad = _run("benchmark", "columns=pca", "parts=table9", "dry_run=true", timeout=60)
     assert bad.returncode == 2 and "parts=table9: table9 not among this benchmark's parts" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1
@@ -195,6 +203,27 @@ def test_rl_true_and_publish_put_a_column_on_a_copy_of_the_committed_results(tmp
     status = _run("status", f"sweep_dir={b}", timeout=60)
     assert "[status] benchmark measured so far: " in status.stdout and "over 2 run(s) of the command" in status.stdout
     assert _digest(ROOT / "docs" / "results") == committed
+
+
+@pytest.mark.slow
+def test_the_rl_part_alone_on_a_bare_folder_trains_its_encoders_first(tmp_path, data_root):
+    """``parts=rl`` on a new machine (a bare sweep folder): the RL part trains its encoders with the table-2 part's
+    sweep into its folder, then runs; the same command again has nothing to train."""
+    b = tmp_path / "b"
+    args = [str(FIXTURE / "benchmark.yaml"), "columns=untrained", "rl=true", "parts=rl", f"sweep_dir={b}",
+            f"data_root={data_root}", "launcher=basic", "callbacks.viewer=false"]
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    out = _run(*args, env=env, timeout=600)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    assert "[benchmark] rl: " + str(b / "table2") + " lacks 1 of its encoders (untrained x seeds 0)" in out.stdout
+    assert json.loads(next((b / "table2").glob("*_untrained_s0/metrics.json")).read_text())["status"] == "ok"
+    rl = json.loads(next((b / "rl").glob("*_untrained_s0/rl.json")).read_text())
+    assert rl["status"] == "ok" and rl["obs"]["run"]["method"] == "untrained"
+    assert not list(b.glob("table1*")) and not (b / "table3").exists()  # only the encoders' table ran
+    pieces = json.loads((b / "benchmark.json").read_text())["pieces"]
+    assert [x["parts"] for x in pieces] == [["rl"]] and pieces[0]["rc"] == 0
+    again = _run(*args, env=env, timeout=300)
+    assert again.returncode == 0 and "lacks" not in again.stdout and "rl's encoders" not in again.stdout, again.stdout
 
 
 def test_job_costs_name_the_costliest_columns_with_their_shares():
