@@ -499,7 +499,8 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
             board = merge(root, manifest, publish=_true(opts, "publish"))
             from sweeps import reproduce  # lazy: as the merge's leaderboard
 
-            page, said = reproduce.write(root, manifest)
+            # this run is a piece too, recorded in the finally below: the page names its machine already
+            page, said = reproduce.write(root, {**manifest, "pieces": [*manifest.get("pieces", []), clock.record]})
             print(f"[benchmark] does the rerun give the committed numbers: {said} ({page})", flush=True)
             if run == names:
                 manifest["finished"] = datetime.now().isoformat(timespec="seconds")

@@ -146,7 +146,9 @@ def test_toy_method_on_the_tiny_tables_ends_on_a_regenerated_leaderboard(tmp_pat
     for n in (1, 2, 3, 4):
         assert (b / f"table{n}-cpu-{TOY}.csv").is_file()
     assert "[benchmark] does the rerun give the committed numbers: " in out.stdout
-    assert f"| `{TOY}` | " in (b / "reproduce.md").read_text()  # the toy: not committed
+    page = (b / "reproduce.md").read_text()
+    assert f"| `{TOY}` | " in page  # the toy: not committed
+    assert f"Rerun on: {describe(machine())}." in page  # the run that wrote the page, before its piece is recorded
     board = (b / "leaderboard" / "leaderboard.md").read_text()
     row = next(x for x in board.splitlines() if f"`{TOY}`" in x)
     assert "new, other data" in row and row.count("(1)") == 4  # one seed on each of the four cpu tables
