@@ -288,6 +288,16 @@ def plan(d: dict, opts: dict, extra: list[str], root: Path) -> dict:
             "jobs": jobs, "documented_on": documented_machines(d["times"], profile)}
 
 
+def asked_parts(opts: dict) -> list[str] | None:
+    """The parts ``parts=`` names, in its order; None when it is not given (every part runs)."""
+    return opts["parts"].split(",") if opts.get("parts") else None
+
+
+def part_named(p: dict, name: str) -> dict:
+    """The plan's part called ``name``."""
+    return next(x for x in p["parts"] if x["name"] == name)
+
+
 def table_jobs(opts: dict, profile: str) -> int:
     """A table part's jobs at a time: ``jobs=``, else 2 under the CPU profiles, else 1."""
     return int(opts.get("jobs") or 0) or (2 if profile in ("cpu", "pretrained") else 1)
@@ -311,7 +321,7 @@ def _rl_part(d, path: Path, profile, every, asked, seeds, parts, root, results, 
         raise SweepError(f"rl=true: the RL seeds {missing} are not among table {source['table']}'s seeds "
                          f"({source['seeds']}): its runs are the RL table's encoders")
     folder = root / "rl"
-    ran = opts["parts"].split(",") if opts.get("parts") else None
+    ran = asked_parts(opts)
     encoders = (encoders_left(columns, part_seeds, source, table_jobs(opts, profile))
                 if ran is not None and source["name"] not in ran else None)  # else the table part runs first
     measured = committed_times(results, RL_STEM)
@@ -421,7 +431,7 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
           f"{' and the RL table' if any(x['kind'] == 'rl' for x in p['parts']) else ''}, profile {profile}; "
           f"folder {root}", flush=True)
     names = [x["name"] for x in p["parts"]]
-    run = opts["parts"].split(",") if opts.get("parts") else names
+    run = asked_parts(opts) or names
     unknown = [x for x in run if x not in names]
     if unknown:
         raise SweepError(f"parts={opts['parts']}: {', '.join(unknown)} not among this benchmark's parts "
@@ -434,7 +444,7 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
                 print(f"[benchmark] {part['name']}: not in parts={opts['parts']}", flush=True)
                 continue
             if part.get("encoders"):
-                source = next(x for x in p["parts"] if x["name"] == part["source"])
+                source = part_named(p, part["source"])
                 print(f"[benchmark] {part['name']}: first its encoders: python -m sweeps.run "
                       f"{shlex.join(encoder_args(source, part['encoders']))}", flush=True)
             print(f"[benchmark] {part['name']}: {', '.join(c['column'] for c in part['columns'])} x seeds "
@@ -471,7 +481,7 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
                 if part["kind"] == "table":
                     _write_table(root, part)
                 else:
-                    source = next(x for x in p["parts"] if x["name"] == part["source"])
+                    source = part_named(p, part["source"])
                     enc = encoders_left(part["columns"], part["seeds"], source, p["jobs"]) if part.get(
                         "encoders") else None  # read again: the folder may have them by now
                     if enc:
