@@ -387,28 +387,38 @@ def _part_estimate(names, seeds, done, measured, documented, doc_mean) -> tuple[
     return total, unknown, "; ".join(f"{src}: {', '.join(cs)}" for src, cs in groups.items()), per
 
 
-def estimate_lines(p: dict) -> list[str]:
+def estimate_lines(p: dict, run: list[str] | None = None) -> list[str]:
+    """The estimate, part by part and in all (the whole benchmark's jobs to go); with ``run`` (the parts that
+    ``parts=`` names) also the time of this run alone, and the parts it leaves are marked."""
     lines = []
     total, unknown = 0.0, 0
+    this, this_unknown = 0.0, 0
     for part in p["parts"]:
         left = part["estimate_s"]
         extra = f", {part['unknown_jobs']} job(s) of unknown time" if part["unknown_jobs"] else ""
+        skipped = run is not None and part["name"] not in run
         lines.append(f"[benchmark] estimate {part['name']}: {fmt_duration(left)} for {part['jobs_left']} job(s) to "
-                     f"go{extra} ({part['how']})")
-        total += left or 0.0
-        unknown += part["unknown_jobs"]
+                     f"go{extra} ({part['how']}){'; not in this run' if skipped else ''}")
+        seconds, jobs = (left or 0.0), part["unknown_jobs"]
         enc = part.get("encoders")
         if enc:
             extra = f", {enc['unknown_jobs']} of unknown time" if enc["unknown_jobs"] else ""
             lines.append(f"[benchmark] estimate {part['name']}'s encoders: {fmt_duration(enc['estimate_s'])} for "
                          f"{enc['jobs_left']} {part['source']} job(s) first{extra} ({', '.join(enc['columns'])} x "
                          f"seeds {','.join(map(str, enc['seeds']))}: not in {part['source']}'s folder)")
-            total += enc["estimate_s"]
-            unknown += enc["unknown_jobs"]
-    more = f", not counting {unknown} job(s) of unknown time" if unknown else ""
-    said = f"about {fmt_duration(total)}" if total or not unknown else "unknown"
-    lines.append(f"[benchmark] estimate: {said} in all{more}, {p['jobs']} jobs at a time "
+            seconds, jobs = seconds + enc["estimate_s"], jobs + enc["unknown_jobs"]
+        total, unknown = total + seconds, unknown + jobs
+        if not skipped:
+            this, this_unknown = this + seconds, this_unknown + jobs
+
+    def said(seconds: float, jobs: int, where: str) -> str:
+        more = f", not counting {jobs} job(s) of unknown time" if jobs else ""
+        return (f"about {fmt_duration(seconds)}" if seconds or not jobs else "unknown") + where + more
+
+    lines.append(f"[benchmark] estimate: {said(total, unknown, ' in all')}, {p['jobs']} jobs at a time "
                  "(from the committed wall_time_s rows, else the documented times of sweeps/benchmark_times.yaml)")
+    if run is not None:
+        lines.append(f"[benchmark] estimate: {said(this, this_unknown, ' for this run')} (parts={','.join(run)})")
     if p.get("documented_on") and any("documented" in part["how"] for part in p["parts"]):
         lines.append(f"[benchmark] the documented times were measured on {'; '.join(p['documented_on'])}; this "
                      f"machine: {describe(machine())} (another CPU or precision moves them: "
@@ -436,7 +446,7 @@ def benchmark_sweep(path: Path, argv: list[str]) -> int:
     if unknown:
         raise SweepError(f"parts={opts['parts']}: {', '.join(unknown)} not among this benchmark's parts "
                          f"({', '.join(names)})")
-    for line in estimate_lines(p):
+    for line in estimate_lines(p, asked_parts(opts)):
         print(line, flush=True)
     if _true(opts, "dry_run"):
         for part in p["parts"]:

@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from srl.machine import describe, machine
-from sweeps.benchmark import floor_check, load_benchmark, plan
+from sweeps.benchmark import estimate_lines, floor_check, load_benchmark, plan
 
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURE = ROOT / "tests" / "fixtures" / "benchmark"
@@ -93,7 +93,10 @@ def test_parts_runs_a_piece_and_names_the_others():
     assert any(x.startswith("[benchmark] rl: pca x seeds 0: python -m sweeps.run") for x in lines)
     assert "[benchmark] table2: not in parts=table1,rl" in lines
     assert "[benchmark] table4: not in parts=table1,rl" in lines
-    assert any(x.startswith("[benchmark] estimate table3: ") for x in lines)  # the estimate is the whole benchmark's
+    assert any(x.startswith("[benchmark] estimate table3: ") and x.endswith("; not in this run")
+               for x in lines)  # the estimate is the whole benchmark's, and says which parts this run leaves
+    assert any(x.startswith("[benchmark] estimate: ") and "for this run" in x and x.endswith("(parts=table1,rl)")
+               for x in lines), lines
     # table 2 does not run first and the bare folder lacks pca's seed-0 run: the RL part trains it first
     enc = next(x for x in lines if x.startswith("[benchmark] rl: first its encoders: python -m sweeps.run "))
     assert enc.endswith("table2.yaml sweep_dir=" + enc.split("sweep_dir=")[1].split()[0] + " seeds=0 columns=pca") \
@@ -105,6 +108,27 @@ def test_parts_runs_a_piece_and_names_the_others():
     bad = _run("benchmark", "columns=pca", "parts=table9", "dry_run=true", timeout=60)
     assert bad.returncode == 2 and "parts=table9: table9 not among this benchmark's parts" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_the_estimate_of_a_run_of_some_parts_counts_only_those_parts():
+    def part(name, seconds, left, unknown=0, encoders=None):
+        return {"name": name, "estimate_s": seconds, "jobs_left": left, "unknown_jobs": unknown, "how": "documented",
+                "encoders": encoders, "source": "table2"}
+
+    enc = {"estimate_s": 60.0, "jobs_left": 1, "unknown_jobs": 0, "columns": ["a"], "seeds": [0]}
+    p = {"jobs": 2, "parts": [part("table1", 60.0, 2), part("table2", 600.0, 4), part("rl", 120.0, 3, 1, enc)]}
+    lines = estimate_lines(p, ["rl"])
+    # the whole benchmark's jobs to go: 60 + 600 + 120 + 60 s = 14 min; this run: rl's 120 s and its encoders' 60 s
+    assert "[benchmark] estimate: about 14 min in all, not counting 1 job(s) of unknown time, 2 jobs at a time" \
+        in "\n".join(lines)
+    assert "[benchmark] estimate: about 3 min for this run, not counting 1 job(s) of unknown time (parts=rl)" \
+        in lines, lines
+    assert [x.endswith("; not in this run") for x in lines if x.startswith("[benchmark] estimate table")] == \
+        [True, True]
+    assert not any(x.endswith("; not in this run") for x in lines if x.startswith("[benchmark] estimate rl"))
+    whole = estimate_lines(p)  # every part runs: no line for "this run", no part marked
+    assert not any("for this run" in x or "not in this run" in x for x in whole)
+    assert whole[-1].startswith("[benchmark] estimate: about 14 min in all")
 
 
 def test_unknown_column_is_one_line():
