@@ -400,7 +400,8 @@ def _run_stages(d, opts, columns, seeds, total, extra, needed, reps, runs, stage
     rows, problems, md = write_results(sweep_dir)
     print(md)
     fig = sweep_figure(sweep_dir, order=[c["column"] for c in columns], title=f"{d['name']}: env {d['env']}")
-    ok = len({(r["column"], r["seed"]) for r in rows})
+    # this run's jobs: the folder may hold other seeds' rows too (a sweep resumed with other seeds=)
+    ok = len({(r["column"], r["seed"]) for r in rows} & {(j["column"], j["seed"]) for j in expected})
     say(f"{ok}/{len(expected)} jobs ok in {time.time() - t0:.0f} s; {sweep_dir / 'rl-results.md'}, "
         f"{sweep_dir / 'rl-results.csv'}{f', {fig}' if fig else ''}")
     rc1 = manifest["representations"].get("returncode", 0)

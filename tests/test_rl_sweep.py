@@ -118,6 +118,13 @@ def test_a_failing_job_is_listed_and_the_others_run(tmp_path):
                        text=True)
     assert c.returncode == 1
     assert "ground_truth, seed 0: missing (no rl.json in" in (sweep / "rl-results.md").read_text()
+    # another seed into a folder that has one: the summary counts this run's jobs, not every row of the folder
+    other = tmp_path / "two_seeds"
+    for seed in (0, 1):
+        p = _sweep([str(definition), f"sweep_dir={other}", f"seeds={seed}", "columns=ground_truth"])
+        assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+        assert "[rl-sweep] 1/1 jobs ok in " in p.stdout, p.stdout[-3000:]  # it said 2/1 on the second
+    assert len({r["seed"] for r in _csv(other / "rl-results.csv")}) == 2
 
 
 def test_figure_prefers_the_evaluation_curve(tmp_path):
