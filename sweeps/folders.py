@@ -111,6 +111,28 @@ class CollectError(ValueError):
 MANIFEST_KEYS = ("name", "table", "dataset", "profile")  # what pieces of one table must agree on
 
 
+def rl_job_dirs(sweep_dir: Path) -> dict[tuple[str, int], Path]:
+    """{(column, seed): folder} of an RL sweep's job folders (``<i>_<column>_s<seed>``; the column and seed of its
+    ``rl.json`` when it has one). The index ``<i>`` depends on the seeds a run asked for, so a run of other
+    seeds= into the same folder finds its jobs by (column, seed); of two folders of one job the one with an ok
+    ``rl.json`` wins, then the newest."""
+    found: dict[tuple[str, int], tuple[tuple, Path]] = {}
+    for d in sweep_dir.glob("*_s*") if sweep_dir.is_dir() else []:
+        index, _, rest = d.name.partition("_")
+        column, _, seed = rest.rpartition("_s")
+        if not d.is_dir() or not index.isdigit() or not column or not seed.isdigit():
+            continue
+        try:
+            rl = json.loads((d / "rl.json").read_text())
+        except (OSError, ValueError):
+            rl = {}
+        key = (str(rl.get("column", column)), int(rl.get("seed", seed)))
+        rank = (rl.get("status") == "ok", d.stat().st_mtime)
+        if key not in found or rank > found[key][0]:
+            found[key] = (rank, d)
+    return {k: d for k, (_, d) in found.items()}
+
+
 def expected_jobs(manifest: dict) -> list[tuple[str, int]]:
     """The (column, seed) pairs a manifest expects: its ``expected`` list (``sweeps.run`` writes
     ``{"column", "seed"}`` records), else its columns × seeds."""

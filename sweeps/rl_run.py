@@ -60,7 +60,7 @@ import yaml
 
 from srl.files import write_json
 from sweeps.common import CONF, ROOT, SweepError, rerun_option, select, split_options
-from sweeps.folders import PID_FILE, find_jobs, group_alive, write_pid_file
+from sweeps.folders import PID_FILE, find_jobs, group_alive, rl_job_dirs, write_pid_file
 from sweeps.lock import SweepLock
 from sweeps.status import eta_line
 from sweeps.stopping import AGAIN, Stopped, catch_stops, restore
@@ -281,8 +281,9 @@ def rl_sweep(path: Path, argv: list[str]) -> int:
         note = lock.acquire()
         if note:
             say(f"{sweep_dir}: {note}")
+        there = rl_job_dirs(sweep_dir)  # a job run before under other seeds= keeps its folder (another index)
         expected = [{"column": c["column"], "seed": s, "obs": c["obs"], "train": c.get("train"),
-                     "dir": str(sweep_dir / f"{i * len(seeds) + k}_{c['column']}_s{s}")}
+                     "dir": str(there.get((c["column"], s)) or sweep_dir / f"{i * len(seeds) + k}_{c['column']}_s{s}")}
                     for i, c in enumerate(columns) for k, s in enumerate(seeds)]
         manifest = {"name": d["name"], "kind": "rl", "env": d["env"], "definition": d["path"], "total_steps": total,
                     "columns": [c["column"] for c in columns], "seeds": seeds, "expected": expected,

@@ -10,7 +10,7 @@ import json
 import math
 from pathlib import Path
 
-from sweeps.folders import dataset_checksum, expected_jobs, job_key, job_state, record_checksum
+from sweeps.folders import dataset_checksum, expected_jobs, job_key, job_state, record_checksum, rl_job_dirs
 
 STATES = ("done", "running", "interrupted", "failed", "not started")
 
@@ -40,11 +40,17 @@ def _table_jobs(sweep_dir: Path, manifest: dict) -> list[dict]:
     return rows
 
 
-def _rl_jobs(manifest: dict) -> list[dict]:
+def _rl_jobs(sweep_dir: Path, manifest: dict) -> list[dict]:
+    """One row per expected job of an RL sweep, then one per job folder of other seeds or columns that earlier
+    runs into the same folder left (as a table sweep's status lists them)."""
+    there = rl_job_dirs(sweep_dir)
+    entries = [(e["column"], e["seed"], Path(e["dir"])) for e in manifest.get("expected", [])]
+    known = {(c, s) for c, s, _ in entries}
+    entries += [(c, s, d) for (c, s), d in sorted(there.items(), key=lambda x: (x[0][1], int(x[1].name.split('_')[0])))
+                if (c, s) not in known]
     rows = []
-    for e in manifest.get("expected", []):
-        d = Path(e["dir"])
-        row = {"column": e["column"], "seed": e["seed"], "dir": str(d), "state": "not started", "reason": None,
+    for column, seed, d in entries:
+        row = {"column": column, "seed": seed, "dir": str(d), "state": "not started", "reason": None,
                "wall_time_s": None, "elapsed_s": None, "checkpoint": False, "pid": None}
         if d.is_dir() and any(d.iterdir()):
             row.update(job_state(d, "rl.json"))
@@ -59,7 +65,7 @@ def sweep_jobs(sweep_dir: str | Path) -> tuple[dict, list[dict]]:
         manifest = json.loads((sweep_dir / "sweep.json").read_text())
     except OSError:
         manifest = {}
-    rows = _rl_jobs(manifest) if manifest.get("kind") == "rl" else _table_jobs(sweep_dir, manifest)
+    rows = _rl_jobs(sweep_dir, manifest) if manifest.get("kind") == "rl" else _table_jobs(sweep_dir, manifest)
     return manifest, rows
 
 

@@ -236,7 +236,8 @@ def test_a_second_stop_signal_does_not_cut_the_stop_short():
             os.kill(os.getpid(), s)
             time.sleep(0.05)
         reached.append("the end of the stop")
-        assert all(callable(signal.getsignal(s)) and signal.getsignal(s) is not raise_stopped for s in STOP_SIGNALS)
+        # the signals it caught (not SIGHUP under nohup, which stays ignored: test_sighup_stops_a_sweep_unless_...)
+        assert all(callable(signal.getsignal(s)) and signal.getsignal(s) is not raise_stopped for s in before)
     finally:
         restore(before)
     assert reached == ["the end of the stop"]

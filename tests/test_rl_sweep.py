@@ -125,6 +125,16 @@ def test_a_failing_job_is_listed_and_the_others_run(tmp_path):
         assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
         assert "[rl-sweep] 1/1 jobs ok in " in p.stdout, p.stdout[-3000:]  # it said 2/1 on the second
     assert len({r["seed"] for r in _csv(other / "rl-results.csv")}) == 2
+    # status lists the earlier seed's job too; a run of both seeds finds both done under their first folders
+    st = subprocess.run([sys.executable, "-m", "sweeps.run", "status", f"sweep_dir={other}"], cwd=ROOT,
+                        capture_output=True, text=True)
+    assert "2 jobs: 2 done" in st.stdout, st.stdout + st.stderr
+    folders = sorted(x.name for x in other.iterdir() if x.is_dir())
+    p = _sweep([str(definition), f"sweep_dir={other}", "seeds=0,1", "columns=ground_truth"])
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    assert "[rl-sweep] job 1/2 already done: ground_truth seed 0" in p.stdout, p.stdout[-3000:]
+    assert "[rl-sweep] job 2/2 already done: ground_truth seed 1" in p.stdout and "2/2 jobs ok" in p.stdout
+    assert sorted(x.name for x in other.iterdir() if x.is_dir()) == folders  # no job folder of a new index
 
 
 def test_figure_prefers_the_evaluation_curve(tmp_path):
@@ -222,6 +232,12 @@ def _sessions(pids: set[int]) -> set[int]:
     return {procs[p][2] for p in pids if p in procs}
 
 
+def _sighup_default() -> None:
+    """In the child before exec: SIGHUP at its default (``nohup make test`` leaves it ignored, and an ignored signal
+    stays ignored across exec: the sweep would then, rightly, not stop on it)."""
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+
+
 def _stop_rl_sweep(args: list[str], sweep: Path, log: Path, ready, again: bool = False, sig: int = signal.SIGTERM,
                    reader_gone: bool = False) -> tuple[set[int], list[int]]:
     """Start ``sweeps.run <args>`` in its own session, wait until ``ready(sweep)``, send it ``sig`` (``again``: a
@@ -232,7 +248,8 @@ def _stop_rl_sweep(args: list[str], sweep: Path, log: Path, ready, again: bool =
     env = dict(os.environ, OMP_NUM_THREADS="1", WANDB_MODE="offline", PYTHONWARNINGS="ignore")
     out = subprocess.PIPE if reader_gone else open(log, "w")  # noqa: SIM115
     proc = subprocess.Popen([sys.executable, "-m", "sweeps.run", *args], cwd=ROOT, env=env, stdout=out,
-                            stderr=subprocess.STDOUT, start_new_session=True)
+                            stderr=subprocess.STDOUT, start_new_session=True,
+                            preexec_fn=_sighup_default)  # as from a terminal, even when the tests run under nohup
     t0 = time.time()
     while not ready(sweep):
         assert proc.poll() is None and time.time() - t0 < 300, "" if reader_gone else log.read_text()[-3000:]
