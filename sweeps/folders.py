@@ -126,7 +126,12 @@ def rl_job_dirs(sweep_dir: Path) -> dict[tuple[str, int], Path]:
             rl = json.loads((d / "rl.json").read_text())
         except (OSError, ValueError):
             rl = {}
-        key = (str(rl.get("column", column)), int(rl.get("seed", seed)))
+        rl = rl if isinstance(rl, dict) else {}  # a half-written or hand-made record: the folder's name decides
+        try:
+            named_seed = int(rl["seed"])
+        except (KeyError, TypeError, ValueError):
+            named_seed = int(seed)
+        key = (str(rl.get("column") or column), named_seed)
         rank = (rl.get("status") == "ok", d.stat().st_mtime)
         if key not in found or rank > found[key][0]:
             found[key] = (rank, d)

@@ -159,6 +159,34 @@ def test_figure_prefers_the_evaluation_curve(tmp_path):
     assert source == "rollout" and data == {}
 
 
+def test_job_folders_are_found_by_column_and_seed_whatever_their_record_holds(tmp_path):
+    """``rl_job_dirs`` keys each ``<i>_<column>_s<seed>`` folder by its rl.json's column and seed; a record with a
+    null seed, a list or broken JSON falls back to the folder's name; of two folders of one job the ok one wins."""
+    from sweeps.folders import rl_job_dirs
+
+    def job(name: str, record) -> Path:
+        d = tmp_path / name
+        d.mkdir()
+        if record is not None:
+            (d / "rl.json").write_text(record if isinstance(record, str) else json.dumps(record))
+        return d
+
+    a = job("0_pixels_s2", {"status": "ok", "column": "pixels", "seed": None})
+    b = job("1_random_s3", [1, 2])
+    c = job("2_vae_s0", "{not json")
+    d = job("3_inverse_s1", None)
+    e = job("7_inverse_s1", {"status": "failed", "column": "inverse", "seed": 1})
+    f = job("0_priors5_s4", {"status": "ok", "column": "priors5", "seed": 5})  # the record's seed wins
+    job("notes_s1", None)  # not a job folder: no index
+    os.utime(d, (1_000, 1_000))
+    os.utime(e, (2_000, 2_000))  # neither ok: the newer wins
+    assert rl_job_dirs(tmp_path) == {("pixels", 2): a, ("random", 3): b, ("vae", 0): c, ("priors5", 5): f,
+                                     ("inverse", 1): e}
+    (d / "rl.json").write_text(json.dumps({"status": "ok", "column": "inverse", "seed": 1}))
+    os.utime(d, (1_000, 1_000))  # the older folder wins when its record is ok
+    assert rl_job_dirs(tmp_path)[("inverse", 1)] == d
+
+
 @pytest.mark.slow
 def test_smoke_rl_sweep_end_to_end_then_reuse(data_root, tiny_button_dir, tmp_path):
     sweep = tmp_path / "sweep"
