@@ -54,8 +54,10 @@ def verdict(new: dict[int, float], committed: dict[int, float]) -> tuple[str, bo
     spread = statistics.stdev(committed.values())
     if gap <= spread:
         return "within the committed spread", True
-    times = f"{gap / spread:.1f}" if spread > 0 else "inf"
-    return f"**outside** the committed spread ({times} committed std)", False
+    if spread == 0:  # every committed seed gave the same value: say the gap, not "inf committed std"
+        return f"**outside** the committed spread (every committed seed {statistics.fmean(committed.values()):.3g}; " \
+               f"the means {gap:.3g} apart)", False
+    return f"**outside** the committed spread ({gap / spread:.1f} committed std)", False
 
 
 def _committed_files(part: dict, results: Path, profile: str) -> list[Path]:

@@ -333,6 +333,9 @@ def test_verdict_of_a_rerun_against_the_committed_seeds():
     text, ok = verdict({0: 4.0, 1: 5.0, 2: 6.0}, committed)  # gap 3
     assert not ok and "outside" in text and "(3.0 committed std)" in text
     assert verdict({0: 1.0, 1: 2.0}, committed) == ("within the committed spread", True)  # fewer seeds: not identical
+    assert verdict({0: 0.0, 1: 0.65, 2: 0.0}, {0: 0.0, 1: 0.0, 2: 0.0}) == (  # no committed spread: the gap
+        "**outside** the committed spread (every committed seed 0; the means 0.217 apart)", False)
+    assert verdict({0: 1.0, 1: 1.0}, {0: 1.0, 1: 1.0, 2: 1.0}) == ("within the committed spread", True)
     assert verdict({0: 5.0}, {0: 1.0}) == ("no committed spread (one seed)", None)
     assert verdict({0: 1.0}, {}) == ("not committed", None)
     assert verdict({}, committed) == ("not run here", None)
